@@ -1,0 +1,116 @@
+"""Shared argument checks.  Every message names the parameter, what was
+expected and what was given."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from .exceptions import GridError, ProblemTooLargeError
+
+__all__ = [
+    "available_memory",
+    "check_choice",
+    "check_finite_positive",
+    "check_memory",
+    "check_per_axis",
+    "check_tol",
+    "normalise_cell",
+]
+
+
+def check_choice(name: str, value, choices: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise GridError."""
+    if not isinstance(value, str) or value not in choices:
+        valid = ", ".join(repr(c) for c in choices)
+        raise GridError(f"{name} must be one of {valid}; got {value!r}")
+    return value
+
+
+def check_tol(tol, name: str = "tol") -> float:
+    """A strictly positive finite tolerance."""
+    try:
+        t = float(tol)
+    except (TypeError, ValueError):
+        raise GridError(f"{name} must be a positive number; got {tol!r}") from None
+    if not np.isfinite(t) or t <= 0:
+        raise GridError(f"{name} must be a positive finite number; got {tol!r}")
+    return t
+
+
+def check_finite_positive(name: str, values) -> np.ndarray:
+    """A float64 array whose entries are finite and > 0."""
+    arr = np.asarray(values, dtype=np.float64)
+    bad = ~np.isfinite(arr) | (arr <= 0)
+    if bad.any():
+        first = np.argwhere(bad)[0]
+        where = tuple(int(i) for i in first) if arr.ndim else ()
+        raise GridError(
+            f"{name} must be finite and > 0 everywhere; got {arr[tuple(first)]!r}"
+            + (f" at index {where}" if where else "")
+        )
+    return arr
+
+
+def check_per_axis(name: str, value, ndim: int, *, kind=float) -> tuple:
+    """Broadcast a scalar or a length-``ndim`` sequence to a tuple."""
+    if np.ndim(value) == 0:
+        return tuple(kind(value) for _ in range(ndim))
+    vals = tuple(value)
+    if len(vals) != ndim:
+        raise GridError(
+            f"{name} must be a scalar or have one entry per axis ({ndim}); "
+            f"got {len(vals)} entries"
+        )
+    return tuple(kind(v) for v in vals)
+
+
+def normalise_cell(name: str, cell: Iterable, shape: tuple[int, ...]) -> tuple[int, ...]:
+    """An in-bounds integer array-index tuple."""
+    try:
+        idx = tuple(int(c) for c in cell)
+        if any(float(c) != int(c) for c in cell):
+            raise ValueError
+    except (TypeError, ValueError):
+        raise GridError(
+            f"{name} must be a tuple of {len(shape)} integer array indices; got {cell!r}"
+        ) from None
+    if len(idx) != len(shape):
+        raise GridError(
+            f"{name} must have {len(shape)} indices for a grid of shape {shape}; "
+            f"got {cell!r}"
+        )
+    for i, n in zip(idx, shape):
+        if not 0 <= i < n:
+            raise GridError(
+                f"{name} {idx} lies outside the grid of shape {shape}"
+            )
+    return idx
+
+
+def available_memory() -> int:
+    """Bytes of memory available to this process (MemAvailable, else total)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - exotic OS
+        return 2**40
+
+
+def check_memory(what: str, nbytes: float, *, fraction: float = 0.8) -> None:
+    """Refuse, before allocating, a job estimated to need ``nbytes``."""
+    avail = available_memory()
+    if nbytes > fraction * avail:
+        raise ProblemTooLargeError(
+            f"{what} needs an estimated {nbytes / 2**30:.1f} GiB but only "
+            f"{avail / 2**30:.1f} GiB of memory is available; use a smaller grid "
+            f"or an iterative method"
+        )

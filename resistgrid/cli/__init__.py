@@ -1,0 +1,67 @@
+"""The ``resistgrid`` command line: thin subcommands over the library API.
+
+Every subcommand lives in its own module with a ``register(subparsers)``
+function.  Errors from bad input are reported as one line on stderr with
+exit status 2; an interrupt exits with status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from ..exceptions import ResistGridError
+from . import _demo, _solve
+
+__all__ = ["build_parser", "main"]
+
+_MODULES = [_solve, _demo]
+
+
+def _optional_modules():
+    """Subcommand modules that register themselves when present."""
+    import importlib
+
+    mods = []
+    for name in ("_plan", "_spice", "_study"):
+        try:
+            mods.append(importlib.import_module(f"{__name__}.{name}"))
+        except ModuleNotFoundError as exc:  # a module of this package not shipped
+            if exc.name != f"{__name__}.{name}":
+                raise
+    return mods
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="resistgrid",
+        description=(
+            "Emulate an analogue resistive-grid path planner: solve Kirchhoff's equations "
+            "on a labelled grid, plan harmonic-function paths, export SPICE netlists."
+        ),
+        epilog="Cells on the command line are X,Y = column,row (the MovingAI convention).",
+    )
+    parser.add_argument("--version", action="version", version=f"resistgrid {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for mod in _MODULES + _optional_modules():
+        mod.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``resistgrid`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ResistGridError as exc:
+        print(f"resistgrid: error: {exc}", file=sys.stderr)
+        return 2
+    except (OSError, MemoryError) as exc:
+        print(f"resistgrid: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("resistgrid: interrupted; no partial output was written", file=sys.stderr)
+        return 130

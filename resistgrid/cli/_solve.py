@@ -1,0 +1,49 @@
+"""``resistgrid solve``: the potential of a labelled grid or map."""
+
+from __future__ import annotations
+
+import time
+
+from .. import solve
+from .._atomic import save_npy
+from ._common import add_solver_options, load_grid, parse_xy
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "solve",
+        help="solve Kirchhoff's equations of a grid; write the potential as .npy",
+        description=(
+            "Solve the resistor grid of INPUT (a .npy label array of any dimension with "
+            "0 free, 1 obstacle, 2 goal, 3 source, or a map file) and write the node "
+            "potential as a float64 .npy array of the same shape, atomically."
+        ),
+    )
+    p.add_argument("input", metavar="INPUT", help="label array (.npy) or map file")
+    p.add_argument("--goal", action="append", default=[], metavar="X,Y",
+                   type=lambda s: parse_xy(s, name="--goal"),
+                   help="add a goal cell (column,row); repeatable")
+    add_solver_options(p)
+    p.add_argument("--out", required=True, metavar="PHI.npy", help="where to write the potential")
+    p.add_argument("--plot", metavar="PNG", help="also draw the potential into this PNG file")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    grid = load_grid(args.input)
+    if args.goal:
+        grid = grid.with_goals(args.goal)
+    t0 = time.perf_counter()
+    field = solve(grid, bc=args.bc, method=args.method, tol=args.tol, maxiter=args.maxiter,
+                  wall=args.wall)
+    dt = time.perf_counter() - t0
+    save_npy(args.out, field.phi)
+    if args.plot:
+        from ..plotting import save_figure
+
+        save_figure(field.plot(), args.plot)
+    print(f"solved {grid.shape} grid ({field.network.n_unknowns} unknowns) with {field.method} "
+          f"in {dt:.3f} s; Kirchhoff residual {field.residual:.2e} A; wrote {args.out}")
+    return 0

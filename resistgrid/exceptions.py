@@ -1,0 +1,67 @@
+"""Exceptions and warnings raised by resistgrid.
+
+Every error that resistgrid raises on bad input derives from both
+:class:`ResistGridError` and :class:`ValueError`; errors that come from the
+environment (a missing simulator, a simulator that fails) derive from
+:class:`RuntimeError`.  Catch :class:`ResistGridError` to catch them all.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConvergenceWarning",
+    "FlatFieldWarning",
+    "GridError",
+    "MapFormatError",
+    "NetlistError",
+    "ProblemTooLargeError",
+    "ResistGridError",
+    "ResistGridWarning",
+    "SimulatorError",
+    "SimulatorNotFoundError",
+    "SingularNetworkError",
+]
+
+
+class ResistGridError(Exception):
+    """Base class of every resistgrid error."""
+
+
+class GridError(ResistGridError, ValueError):
+    """A grid, a label array, a parameter or a cell is not what was expected."""
+
+
+class ProblemTooLargeError(GridError):
+    """The system to be built would not fit in the memory of this machine."""
+
+
+class MapFormatError(GridError):
+    """A map file is malformed; the message names the file and the line."""
+
+
+class NetlistError(ResistGridError, ValueError):
+    """A SPICE netlist is malformed; the message names the file and the line."""
+
+
+class SingularNetworkError(ResistGridError, ValueError):
+    """The Kirchhoff system has no unique solution (a floating island)."""
+
+
+class SimulatorNotFoundError(ResistGridError, RuntimeError):
+    """The external circuit simulator (ngspice) is not installed."""
+
+
+class SimulatorError(ResistGridError, RuntimeError):
+    """The external circuit simulator ran but failed; carries its own text."""
+
+
+class ResistGridWarning(UserWarning):
+    """Base class of resistgrid warnings."""
+
+
+class FlatFieldWarning(ResistGridWarning):
+    """A goal-connected region has no connection to the high rail."""
+
+
+class ConvergenceWarning(ResistGridWarning):
+    """An iterative solver stopped before reaching the requested tolerance."""

@@ -1,0 +1,492 @@
+"""The resistor network of a grid and its reduced Kirchhoff system.
+
+The whole circuit is carried by one representation (:class:`Network`): per
+axis, one conductance array over the cell pairs (0 where an edge is open),
+per axis the conductances from the two outer faces to the wall rail, and the
+fixed voltage of every fixed node.  Dirichlet and Neumann differ only in
+which conductances are zero; periodic axes only in whether the last pair
+wraps; resistor tolerance only in the values.
+
+The pipeline is a chain of small pure functions::
+
+    grid -> circuit_conductances -> build_network -> Network
+         -> reduced_system (A, b) -> solve -> Network.lift
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from ._validation import check_choice, check_memory
+from .exceptions import FlatFieldWarning, GridError
+from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
+
+__all__ = [
+    "BCS",
+    "WALLS",
+    "Network",
+    "build_network",
+    "circuit_conductances",
+    "pair_indices",
+]
+
+BCS = ("dirichlet", "neumann")
+WALLS = ("fixed", "open")
+
+
+def _axis_slice(ndim: int, axis: int, sl: slice) -> tuple:
+    out = [slice(None)] * ndim
+    out[axis] = sl
+    return tuple(out)
+
+
+def pair_indices(shape: tuple[int, ...], axis: int, periodic: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the two cells of every pair along ``axis``.
+
+    Returns arrays of the pair shape (axis length ``n - 1``, or ``n`` when
+    periodic): ``lo[p]`` and ``hi[p]`` are the cells ``i`` and ``i + 1``
+    (mod ``n``) of pair ``p``.
+    """
+    idx = np.arange(int(np.prod(shape)), dtype=np.int64).reshape(shape)
+    nd = len(shape)
+    if periodic:
+        return idx, np.roll(idx, -1, axis=axis)
+    return idx[_axis_slice(nd, axis, slice(0, -1))], idx[_axis_slice(nd, axis, slice(1, None))]
+
+
+def _pair_views(arr: np.ndarray, axis: int, periodic: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Views (or a roll) of ``arr`` at the low and high cell of every pair."""
+    nd = arr.ndim
+    if periodic:
+        return arr, np.roll(arr, -1, axis=axis)
+    return arr[_axis_slice(nd, axis, slice(0, -1))], arr[_axis_slice(nd, axis, slice(1, None))]
+
+
+def circuit_conductances(grid: Grid, *, bc: str = "dirichlet") -> tuple[np.ndarray, ...]:
+    """Per-axis pair conductances of the circuit, open edges set to 0.
+
+    Under ``bc="neumann"`` every edge with an obstacle cell at either end is
+    open (no current: the reflecting boundary).  Under ``"dirichlet"`` every
+    edge conducts; obstacle nodes are then tied to the high rail.
+    """
+    check_choice("bc", bc, BCS)
+    g = grid.edge_conductances()
+    if bc == "dirichlet":
+        return g
+    obs = grid.labels == OBSTACLE
+    out = []
+    for a, ga in enumerate(g):
+        lo, hi = _pair_views(obs, a, grid.periodic[a])
+        out.append(np.where(lo | hi, 0.0, ga))
+    return tuple(out)
+
+
+@dataclass(frozen=True, eq=False)
+class Network:
+    """A grid's resistor network: conductances, rails and fixed nodes.
+
+    Attributes
+    ----------
+    shape, periodic : the grid's shape and periodic axes.
+    g : tuple of arrays
+        Conductance (S) of every cell pair along each axis; 0 = open edge.
+    g_wall : tuple of (lo, hi) pairs
+        Conductance from the first / last layer of cells along each axis to
+        the wall rail (arrays of the grid shape with that axis of length 1);
+        ``None`` for periodic axes.
+    fixed : bool array
+        Nodes held by a voltage source.
+    v_fixed : float array
+        Voltage of every fixed node (0 elsewhere).
+    v_wall : float
+        Voltage of the wall rail.
+    labels : int8 array, bc, wall, high, low
+        What the network was built from.
+    """
+
+    shape: tuple[int, ...]
+    periodic: tuple[bool, ...]
+    g: tuple[np.ndarray, ...]
+    g_wall: tuple
+    fixed: np.ndarray
+    v_fixed: np.ndarray
+    v_wall: float
+    labels: np.ndarray
+    bc: str = "dirichlet"
+    wall: str = "fixed"
+    high: float = 1.0
+    low: float = 0.0
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def ndim(self) -> int:
+        return len(self.shape)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    # -- anchoring and floating regions --------------------------------------
+    def _free_edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(i, j, g) flat indices of conducting edges between two non-fixed cells."""
+        fixed = self.fixed.ravel()
+        ii, jj, gg = [], [], []
+        for a in range(self.ndim):
+            lo, hi = pair_indices(self.shape, a, self.periodic[a])
+            lo, hi, ga = lo.ravel(), hi.ravel(), self.g[a].ravel()
+            keep = (ga > 0) & ~fixed[lo] & ~fixed[hi] & (lo != hi)
+            ii.append(lo[keep])
+            jj.append(hi[keep])
+            gg.append(ga[keep])
+        return np.concatenate(ii), np.concatenate(jj), np.concatenate(gg)
+
+    def _anchors(self) -> tuple[np.ndarray, ...]:
+        """Per cell: conductance to fixed nodes and rails, the current it
+        injects (sum g*v), and the lowest and highest anchoring voltage."""
+        n = self.size
+        gsum = np.zeros(n)
+        inj = np.zeros(n)
+        vmin = np.full(n, np.inf)
+        vmax = np.full(n, -np.inf)
+        fixed = self.fixed.ravel()
+        vf = self.v_fixed.ravel()
+
+        def add(cells, g, v):
+            gsum[:] += np.bincount(cells, weights=g, minlength=n)
+            inj[:] += np.bincount(cells, weights=g * v, minlength=n)
+            np.minimum.at(vmin, cells, v)
+            np.maximum.at(vmax, cells, v)
+
+        for a in range(self.ndim):
+            lo, hi = pair_indices(self.shape, a, self.periodic[a])
+            lo, hi, ga = lo.ravel(), hi.ravel(), self.g[a].ravel()
+            for me, other in ((lo, hi), (hi, lo)):
+                m = (ga > 0) & ~fixed[me] & fixed[other]
+                add(me[m], ga[m], vf[other[m]])
+            if self.g_wall[a] is not None:
+                for high_face, gw in zip((False, True), self.g_wall[a]):
+                    cells = self._face_cells(a, high_face)
+                    w = gw.ravel()
+                    m = (w > 0) & ~fixed[cells]
+                    add(cells[m], w[m], np.full(int(m.sum()), self.v_wall))
+        return gsum, inj, vmin, vmax
+
+    def _face_cells(self, axis: int, high_face: bool) -> np.ndarray:
+        idx = np.arange(self.size, dtype=np.int64).reshape(self.shape)
+        sl = slice(-1, None) if high_face else slice(0, 1)
+        return idx[_axis_slice(self.ndim, axis, sl)].ravel()
+
+    @cached_property
+    def _components(self):
+        i, j, _ = self._free_edges()
+        n = self.size
+        adj = sp.coo_matrix((np.ones(i.size, dtype=np.int8), (i, j)), shape=(n, n))
+        ncomp, comp = connected_components(adj, directed=False)
+        gsum, inj, vmin, vmax = self._anchors()
+        anchored = np.bincount(comp, weights=gsum, minlength=ncomp) > 0
+        return ncomp, comp, anchored, gsum, inj, vmin, vmax
+
+    @cached_property
+    def floating(self) -> np.ndarray:
+        """Free cells with no conducting path to any fixed node or rail."""
+        _, comp, anchored = self._components[:3]
+        fl = ~anchored[comp] & ~self.fixed.ravel()
+        return fl.reshape(self.shape)
+
+    @cached_property
+    def unknown(self) -> np.ndarray:
+        """Cells whose voltage is solved for (not fixed, not floating)."""
+        return ~self.fixed & ~self.floating
+
+    @cached_property
+    def index_map(self) -> np.ndarray:
+        """Flat cell -> row of the reduced system (-1 for non-unknowns)."""
+        u = self.unknown.ravel()
+        m = np.full(self.size, -1, dtype=np.int64)
+        m[u] = np.arange(int(u.sum()))
+        return m
+
+    @property
+    def n_unknowns(self) -> int:
+        return int(self.unknown.sum())
+
+    def flat_regions(self) -> list[int]:
+        """Sizes of anchored regions whose anchors are all at one voltage.
+
+        Such a region (a goal-connected region that nothing ties to the high
+        rail, say) has a constant, gradient-free potential.
+        """
+        ncomp, comp, anchored, _, _, vmin, vmax = self._components
+        unk = self.unknown.ravel()
+        c = comp[unk]
+        cmin = np.full(ncomp, np.inf)
+        cmax = np.full(ncomp, -np.inf)
+        np.minimum.at(cmin, c, vmin[unk])
+        np.maximum.at(cmax, c, vmax[unk])
+        sizes = np.bincount(c, minlength=ncomp)
+        flat = anchored & (cmax - cmin <= 0) & (sizes > 0)
+        return [int(s) for s in sizes[flat]]
+
+    # -- the reduced Kirchhoff system ---------------------------------------
+    def reduced_system(self) -> tuple[sp.csr_matrix, np.ndarray]:
+        """The SPD system ``A x = b`` of Kirchhoff's current law at the unknowns.
+
+        Notes
+        -----
+        At an unknown node :math:`i`,
+        :math:`\\sum_j g_{ij}(x_i - x_j) + \\sum_k g_{ik}(x_i - v_k) = 0`,
+        where :math:`j` runs over unknown neighbours and :math:`k` over fixed
+        nodes and rails.  So :math:`A = \\mathrm{diag}(\\sum g) - G_{uu}` and
+        :math:`b_i = \\sum_k g_{ik} v_k`.
+        """
+        if "system" in self._cache:
+            return self._cache["system"]
+        nu = self.n_unknowns
+        check_memory("the reduced Kirchhoff system", nu * (2 * self.ndim + 1) * 40.0)
+        imap = self.index_map
+        i, j, g = self._free_edges()
+        ri, rj = imap[i], imap[j]
+        keep = (ri >= 0) & (rj >= 0)
+        ri, rj, g = ri[keep], rj[keep], g[keep]
+        gsum, inj = self._components[3:5]
+        unk = self.unknown.ravel()
+        diag = gsum[unk] + np.bincount(ri, weights=g, minlength=nu) + np.bincount(
+            rj, weights=g, minlength=nu
+        )
+        rows = np.concatenate([ri, rj, np.arange(nu)])
+        cols = np.concatenate([rj, ri, np.arange(nu)])
+        vals = np.concatenate([-g, -g, diag])
+        A = sp.csr_matrix((vals, (rows, cols)), shape=(nu, nu))
+        A.sum_duplicates()
+        b = inj[unk].copy()
+        self._cache["system"] = (A, b)
+        return A, b
+
+    def lift(self, x: np.ndarray) -> np.ndarray:
+        """Voltages of every cell from the unknowns' solution ``x``.
+
+        Fixed nodes take their source voltage; floating cells the high rail.
+        """
+        phi = np.where(self.fixed, self.v_fixed, self.high).astype(np.float64)
+        phi[self.unknown] = x
+        return phi
+
+    def restrict(self, phi: np.ndarray) -> np.ndarray:
+        """The unknowns' entries of a full-grid array (inverse of :meth:`lift`)."""
+        return np.asarray(phi, dtype=np.float64)[self.unknown]
+
+    # -- circuit quantities on the full grid ---------------------------------
+    def branch_currents(self, phi: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Current through every pair along each axis, I = G (V_i - V_{i+1}).
+
+        Positive current flows towards increasing index.
+        """
+        out = []
+        for a in range(self.ndim):
+            lo, hi = _pair_views(phi, a, self.periodic[a])
+            out.append(self.g[a] * (lo - hi))
+        return tuple(out)
+
+    def net_current(self, phi: np.ndarray) -> np.ndarray:
+        """Net current (A) leaving every cell through its resistors."""
+        out = np.zeros(self.shape)
+        nd = self.ndim
+        for a, cur in enumerate(self.branch_currents(phi)):
+            if self.periodic[a]:
+                out += cur
+                out -= np.roll(cur, 1, axis=a)
+            else:
+                out[_axis_slice(nd, a, slice(0, -1))] += cur
+                out[_axis_slice(nd, a, slice(1, None))] -= cur
+            if self.g_wall[a] is not None:
+                glo, ghi = self.g_wall[a]
+                out[_axis_slice(nd, a, slice(0, 1))] += glo * (
+                    phi[_axis_slice(nd, a, slice(0, 1))] - self.v_wall
+                )
+                out[_axis_slice(nd, a, slice(-1, None))] += ghi * (
+                    phi[_axis_slice(nd, a, slice(-1, None))] - self.v_wall
+                )
+        return out
+
+    def kirchhoff_residual(self, phi: np.ndarray) -> float:
+        """Largest |net current| into an unknown node (A)."""
+        if not self.unknown.any():
+            return 0.0
+        return float(np.abs(self.net_current(phi)[self.unknown]).max())
+
+    # -- exports --------------------------------------------------------------
+    def edges(self):
+        """Yield ``(axis, lo_flat, hi_flat, g)`` arrays of conducting pairs."""
+        for a in range(self.ndim):
+            lo, hi = pair_indices(self.shape, a, self.periodic[a])
+            ga = self.g[a].ravel()
+            keep = ga > 0
+            yield a, lo.ravel()[keep], hi.ravel()[keep], ga[keep]
+
+    def to_networkx(self):
+        """The conductance graph as a :class:`networkx.Graph`.
+
+        Nodes are array-index tuples with ``label`` and ``fixed`` / ``voltage``
+        attributes; the wall rail, if any, is node ``"wall"``.  Edges carry
+        ``conductance`` (S) and ``axis``.  Parallel wrap edges of an axis of
+        length 2 are merged by adding conductances.
+        """
+        import networkx as nx
+
+        G = nx.Graph()
+        cells = np.array(np.unravel_index(np.arange(self.size), self.shape)).T
+        lab = self.labels.ravel()
+        fixed = self.fixed.ravel()
+        vf = self.v_fixed.ravel()
+        for k, c in enumerate(map(tuple, cells.tolist())):
+            attrs = dict(label=int(lab[k]), fixed=bool(fixed[k]))
+            if fixed[k]:
+                attrs["voltage"] = float(vf[k])
+            G.add_node(c, **attrs)
+        for a, lo, hi, g in self.edges():
+            for u, v, w in zip(lo.tolist(), hi.tolist(), g.tolist()):
+                cu, cv = tuple(cells[u].tolist()), tuple(cells[v].tolist())
+                if G.has_edge(cu, cv):
+                    G[cu][cv]["conductance"] += w
+                else:
+                    G.add_edge(cu, cv, conductance=w, axis=a)
+        if any(w is not None for w in self.g_wall):
+            G.add_node("wall", label=-1, fixed=True, voltage=float(self.v_wall))
+            for a, pair in enumerate(self.g_wall):
+                if pair is None:
+                    continue
+                for high_face, gw in ((False, pair[0]), (True, pair[1])):
+                    for u, w in zip(self._face_cells(a, high_face).tolist(), gw.ravel().tolist()):
+                        if w <= 0:
+                            continue
+                        cu = tuple(cells[u].tolist())
+                        if G.has_edge(cu, "wall"):
+                            G[cu]["wall"]["conductance"] += w
+                        else:
+                            G.add_edge(cu, "wall", conductance=w, axis=a)
+        return G
+
+
+def _wall_conductances(grid: Grid, wall: str, bc: str, g_pairs) -> tuple:
+    out = []
+    for a in range(grid.ndim):
+        if grid.periodic[a]:
+            out.append(None)
+            continue
+        face = grid.shape[:a] + (1,) + grid.shape[a + 1 :]
+        val = grid.conductance_scale * grid.axis_scale(a) if wall == "fixed" else 0.0
+        glo = np.full(face, val)
+        ghi = np.full(face, val)
+        if bc == "neumann" and wall == "fixed":
+            # an obstacle cell on the face is not wired to the wall
+            sl_lo = _axis_slice(grid.ndim, a, slice(0, 1))
+            sl_hi = _axis_slice(grid.ndim, a, slice(-1, None))
+            glo[grid.labels[sl_lo] == OBSTACLE] = 0.0
+            ghi[grid.labels[sl_hi] == OBSTACLE] = 0.0
+        out.append((glo, ghi))
+    return tuple(out)
+
+
+def build_network(
+    grid: Grid,
+    *,
+    bc: str = "dirichlet",
+    wall: str = "fixed",
+    high: float = 1.0,
+    low: float = 0.0,
+    conductances: tuple[np.ndarray, ...] | None = None,
+    warn_flat: bool = True,
+) -> Network:
+    """Wire a grid as a resistor network.
+
+    Parameters
+    ----------
+    grid : Grid
+    bc : {"dirichlet", "neumann"}, keyword-only
+        ``"dirichlet"``: obstacles and the wall are held at the high rail.
+        ``"neumann"``: edges into obstacles are open (reflecting boundary).
+        Goals are always at ``low``, sources always at ``high``.
+    wall : {"fixed", "open"}, keyword-only
+        Whether the wall outside non-periodic axes is a rail at ``high`` or
+        open.
+    high, low : float, keyword-only
+        Rail voltages.
+    conductances : tuple of arrays, optional
+        Per-axis pair conductances overriding ``circuit_conductances(grid, bc)``
+        (for non-ideal studies); zeros are open edges.
+
+    Returns
+    -------
+    Network
+
+    Raises
+    ------
+    GridError
+        If the grid has no goal, or an argument is invalid.
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> grid = rg.Grid(np.array([2, 0, 0, 3]))
+    >>> net = rg.build_network(grid)
+    >>> A, b = net.reduced_system()
+    >>> A.toarray().tolist(), b.tolist()
+    [[[2.0, -1.0], [-1.0, 2.0]], [0.0, 1.0]]
+    """
+    check_choice("bc", bc, BCS)
+    check_choice("wall", wall, WALLS)
+    for name, v in (("high", high), ("low", low)):
+        if not np.isfinite(v):
+            raise GridError(f"{name} must be a finite voltage; got {v!r}")
+    if not (grid.labels == GOAL).any():
+        raise GridError(
+            "grid must contain at least one GOAL cell (label 2); got none — "
+            "add one with grid.with_goals([...])"
+        )
+    if conductances is None:
+        g = circuit_conductances(grid, bc=bc)
+    else:
+        g = tuple(np.asarray(c, dtype=np.float64) for c in conductances)
+        for a, ga in enumerate(g):
+            if ga.shape != grid.pair_shape(a):
+                raise GridError(
+                    f"conductances[{a}] must have shape {grid.pair_shape(a)}; got {ga.shape}"
+                )
+            if not np.isfinite(ga).all() or (ga < 0).any():
+                raise GridError(f"conductances[{a}] must be finite and >= 0")
+    labels = grid.labels
+    fixed = labels != FREE
+    v_fixed = np.where(labels == GOAL, float(low), 0.0)
+    v_fixed = np.where((labels == SOURCE) | (labels == OBSTACLE), float(high), v_fixed)
+    net = Network(
+        shape=grid.shape,
+        periodic=grid.periodic,
+        g=g,
+        g_wall=_wall_conductances(grid, wall, bc, g),
+        fixed=fixed,
+        v_fixed=v_fixed,
+        v_wall=float(high),
+        labels=labels,
+        bc=bc,
+        wall=wall,
+        high=float(high),
+        low=float(low),
+    )
+    if warn_flat:
+        flat = net.flat_regions()
+        if flat:
+            warnings.warn(
+                f"{len(flat)} goal-connected region(s) ({sum(flat)} free cells) have no "
+                f"conducting path to a node at a different voltage (bc={bc!r}, "
+                f"wall={wall!r}, no sources reach them): their potential is flat and has "
+                "no gradient; add a SOURCE, use wall='fixed' or bc='dirichlet'",
+                FlatFieldWarning,
+                stacklevel=2,
+            )
+    return net

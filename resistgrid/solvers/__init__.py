@@ -1,0 +1,185 @@
+"""Solvers for the Kirchhoff equations of a resistive grid.
+
+``solve`` is the one entry point; the method is a validated string.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import check_choice, check_tol
+from ..exceptions import GridError
+from ..field import Field
+from ..grid import Grid
+from ..network import Network, build_network
+from ._amg import solve_amg
+from ._direct import direct_memory_estimate, solve_direct
+from ._relaxation import RELAXATIONS, colouring, optimal_omega, relax
+
+__all__ = [
+    "METHODS",
+    "choose_method",
+    "colouring",
+    "direct_memory_estimate",
+    "optimal_omega",
+    "solve",
+    "solve_network",
+]
+
+METHODS = ("auto", "direct", "jacobi", "gauss-seidel", "sor", "amg")
+
+#: Largest number of unknowns that ``method="auto"`` hands to the direct solver.
+DIRECT_LIMIT = {1: 10**7, 2: 120_000, 3: 30_000}
+
+
+def choose_method(n_unknowns: int, ndim: int) -> str:
+    """The method ``"auto"`` picks for a system of this size and dimension."""
+    limit = DIRECT_LIMIT.get(ndim, 20_000)
+    return "direct" if n_unknowns <= limit else "amg"
+
+
+def _check_x0(x0, shape):
+    if x0 is None:
+        return None
+    x0 = np.asarray(x0, dtype=np.float64)
+    if x0.shape != tuple(shape):
+        raise GridError(f"x0 must have the grid's shape {tuple(shape)}; got {x0.shape}")
+    if not np.isfinite(x0).all():
+        raise GridError("x0 must be finite everywhere; got NaN or inf")
+    return x0
+
+
+def _check_maxiter(maxiter):
+    if maxiter is None:
+        return None
+    if isinstance(maxiter, bool) or int(maxiter) != maxiter or int(maxiter) < 1:
+        raise GridError(f"maxiter must be a positive integer or None; got {maxiter!r}")
+    return int(maxiter)
+
+
+def solve_network(
+    net: Network,
+    *,
+    method: str = "auto",
+    tol: float = 1e-10,
+    maxiter: int | None = None,
+    x0=None,
+    omega: float | None = None,
+) -> tuple[np.ndarray, str, dict]:
+    """Solve a built network; returns ``(phi, method_used, info)``."""
+    check_choice("method", method, METHODS)
+    tol = check_tol(tol)
+    maxiter = _check_maxiter(maxiter)
+    x0 = _check_x0(x0, net.shape)
+    if method == "auto":
+        method = choose_method(net.n_unknowns, net.ndim)
+    if net.n_unknowns == 0:
+        return net.lift(np.zeros(0)), method, {"iterations": 0, "history": []}
+    if method in RELAXATIONS:
+        phi, info = relax(net, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega)
+        return phi, method, info
+    A, b = net.reduced_system()
+    if method == "direct":
+        x, info = solve_direct(A, b, cache=net._cache, ndim=net.ndim)
+    else:
+        xr0 = None if x0 is None else net.restrict(x0)
+        x, info = solve_amg(A, b, tol=tol, maxiter=maxiter, x0=xr0, cache=net._cache)
+    return net.lift(x), method, info
+
+
+def solve(
+    grid: Grid,
+    *,
+    bc: str = "dirichlet",
+    method: str = "auto",
+    tol: float = 1e-10,
+    maxiter: int | None = None,
+    x0=None,
+    wall: str = "fixed",
+    high: float = 1.0,
+    low: float = 0.0,
+    omega: float | None = None,
+    network: Network | None = None,
+) -> Field:
+    """Solve the resistive grid's Kirchhoff equations for the node voltages.
+
+    Parameters
+    ----------
+    grid : Grid
+        The labelled cells; it must hold at least one goal.
+    bc : {"dirichlet", "neumann"}, keyword-only
+        Boundary condition at obstacles: held at the high rail, or open edges
+        (reflecting).
+    method : {"auto", "direct", "jacobi", "gauss-seidel", "sor", "amg"}, keyword-only
+        ``"direct"``: sparse LU (kept on the network for new right-hand
+        sides).  ``"jacobi"``, ``"gauss-seidel"``, ``"sor"``: the digital
+        relaxation (red-black ordering; SOR with the model problem's optimal
+        omega unless ``omega`` is given).  ``"amg"``: Ruge-Stuben algebraic
+        multigrid preconditioned CG.  ``"auto"``: direct for small systems,
+        ``"amg"`` otherwise.
+    tol : float, keyword-only
+        Relative residual ``||b - A x|| / ||b||`` at which iterative methods
+        stop.
+    maxiter : int, optional, keyword-only
+        Iteration cap of iterative methods; a :class:`ConvergenceWarning` is
+        issued if it is reached first.
+    x0 : array_like, optional, keyword-only
+        Full-grid warm start for iterative methods.
+    wall : {"fixed", "open"}, keyword-only
+        Whether the wall outside non-periodic axes is a high rail or open.
+    high, low : float, keyword-only
+        Rail voltages (obstacles, sources and wall; goals).
+    omega : float, optional, keyword-only
+        SOR relaxation factor.
+    network : Network, optional, keyword-only
+        A network already built from ``grid`` with the same options, to
+        reuse its factorisation.
+
+    Returns
+    -------
+    Field
+
+    Raises
+    ------
+    GridError
+        On an unknown ``bc``, ``wall`` or ``method`` (the message lists the
+        valid values), ``tol <= 0``, a grid without goals, or a system that
+        would not fit in memory.
+
+    Notes
+    -----
+    At every free node :math:`i` Kirchhoff's current law reads
+    :math:`\\sum_j g_{ij} (\\phi_i - \\phi_j) = 0`, the discrete Laplace
+    equation; the solution is harmonic and obeys the maximum principle, so
+    it has no local minima in free space.  Free regions that no conducting
+    path ties to any fixed node float: they are left out of the system,
+    reported at the high rail and flagged in ``Field.floating``.
+
+    Examples
+    --------
+    A chain of four cells between a goal (0 V) and a source (1 V) divides
+    the voltage linearly:
+
+    >>> import numpy as np, resistgrid as rg
+    >>> f = rg.solve(rg.Grid(np.array([2, 0, 0, 0, 3])), method="direct")
+    >>> np.round(f.phi, 12).tolist()
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+    """
+    check_choice("bc", bc, ("dirichlet", "neumann"))
+    check_choice("method", method, METHODS)
+    tol = check_tol(tol)
+    if network is None:
+        network = build_network(grid, bc=bc, wall=wall, high=high, low=low)
+    phi, used, info = solve_network(
+        network, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega
+    )
+    return Field(
+        phi=phi,
+        grid=grid,
+        network=network,
+        bc=bc,
+        method=used,
+        iterations=int(info.get("iterations", 0)),
+        residual_history=list(info.get("history", [])),
+        info=info,
+    )

@@ -1,0 +1,49 @@
+"""Sparse direct solve of the reduced Kirchhoff system (SuperLU)."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .._validation import check_memory
+
+__all__ = ["direct_memory_estimate", "solve_direct"]
+
+
+def direct_memory_estimate(n_unknowns: int, ndim: int) -> float:
+    """Rough bytes of an LU factorisation of a grid Laplacian.
+
+    Notes
+    -----
+    With a fill-reducing order the factor of a 2-D grid Laplacian has
+    :math:`O(N \\log N)` entries and that of a d-D grid (d >= 3)
+    :math:`O(N^{2 - 2/d})`; the constants were fitted to SuperLU here
+    (1024^2: 1.8 GB).
+    """
+    n = max(int(n_unknowns), 2)
+    if ndim <= 1:
+        return 200.0 * n
+    if ndim == 2:
+        return 90.0 * n * np.log2(n)
+    return 60.0 * float(n) ** (2.0 - 2.0 / ndim)
+
+
+def factorize(A, ndim: int):
+    """SuperLU factorisation of the SPD matrix ``A`` (CSR)."""
+    check_memory("a direct (LU) solve", direct_memory_estimate(A.shape[0], ndim))
+    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                     options={"SymmetricMode": True})
+
+
+def solve_direct(A, b, *, cache: dict | None = None, ndim: int = 2):
+    """Solve ``A x = b``; the factorisation is kept in ``cache`` for reuse.
+
+    Returns ``(x, info)`` with ``info`` a dict of iterations (0) and history.
+    """
+    lu = None if cache is None else cache.get("lu")
+    if lu is None:
+        lu = factorize(A, ndim)
+        if cache is not None:
+            cache["lu"] = lu
+    x = lu.solve(np.asarray(b, dtype=np.float64))
+    return x, {"iterations": 0, "history": []}
