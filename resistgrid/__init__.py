@@ -7,7 +7,7 @@ multigrid solvers, and the tools to turn them into robot paths.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import exceptions, solvers
+from . import exceptions, gallery, solvers
 from .exceptions import (
     ConvergenceWarning,
     FlatFieldWarning,
@@ -25,6 +25,7 @@ from .field import Field, node_gradient
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
 from .network import Network, build_network, circuit_conductances
 from .solvers import METHODS, solve
+from .superposition import BlendedField, blend
 
 try:
     __version__ = version("resistgrid")
@@ -37,6 +38,7 @@ __all__ = [
     "METHODS",
     "OBSTACLE",
     "SOURCE",
+    "BlendedField",
     "ConvergenceWarning",
     "Field",
     "FlatFieldWarning",
@@ -52,9 +54,11 @@ __all__ = [
     "SimulatorNotFoundError",
     "SingularNetworkError",
     "__version__",
+    "blend",
     "build_network",
     "circuit_conductances",
     "exceptions",
+    "gallery",
     "node_gradient",
     "solve",
     "solvers",

@@ -14,7 +14,9 @@ __all__ = ["atomic_write", "save_npy"]
 
 
 @contextlib.contextmanager
-def atomic_write(path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None):
+def atomic_write(
+    path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None
+):
     """Open a temporary file next to ``path``; on success rename it to ``path``.
 
     If the block raises (or the process dies) the old ``path`` is untouched

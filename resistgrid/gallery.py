@@ -59,7 +59,9 @@ def room(n: int = 16, *, goal=None) -> Grid:
     return Grid(labels)
 
 
-def boxes(shape=(256, 256), *, fraction: float = 0.2, box: int | None = None, seed: int = 0) -> Grid:
+def boxes(
+    shape=(256, 256), *, fraction: float = 0.2, box: int | None = None, seed: int = 0
+) -> Grid:
     """A box-obstacle field of any dimension (the benchmark problem).
 
     Random axis-aligned boxes cover about ``fraction`` of the cells; the goal
@@ -104,7 +106,8 @@ def maze(cells: int = 20, *, corridor: int = 1, seed: int = 0) -> Grid:
     visited[0, 0] = True
 
     def carve(r, c):
-        labels[1 + r * step : 1 + r * step + corridor, 1 + c * step : 1 + c * step + corridor] = FREE
+        r0, c0 = 1 + r * step, 1 + c * step
+        labels[r0 : r0 + corridor, c0 : c0 + corridor] = FREE
 
     carve(0, 0)
     moves = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)])

@@ -46,7 +46,9 @@ def _axis_slice(ndim: int, axis: int, sl: slice) -> tuple:
     return tuple(out)
 
 
-def pair_indices(shape: tuple[int, ...], axis: int, periodic: bool) -> tuple[np.ndarray, np.ndarray]:
+def pair_indices(
+    shape: tuple[int, ...], axis: int, periodic: bool
+) -> tuple[np.ndarray, np.ndarray]:
     """Flat indices of the two cells of every pair along ``axis``.
 
     Returns arrays of the pair shape (axis length ``n - 1``, or ``n`` when
@@ -87,7 +89,7 @@ def circuit_conductances(grid: Grid, *, bc: str = "dirichlet") -> tuple[np.ndarr
     return tuple(out)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Network:
     """A grid's resistor network: conductances, rails and fixed nodes.
 
@@ -127,6 +129,12 @@ class Network:
     @property
     def ndim(self) -> int:
         return len(self.shape)
+
+    def __repr__(self) -> str:
+        return (
+            f"Network(shape={self.shape}, bc={self.bc!r}, wall={self.wall!r}, "
+            f"periodic={self.periodic}, rails=({self.low}, {self.high}))"
+        )
 
     @property
     def size(self) -> int:

@@ -100,6 +100,7 @@ def solve(
     low: float = 0.0,
     omega: float | None = None,
     network: Network | None = None,
+    k: float | None = None,
 ) -> Field:
     """Solve the resistive grid's Kirchhoff equations for the node voltages.
 
@@ -134,6 +135,10 @@ def solve(
     network : Network, optional, keyword-only
         A network already built from ``grid`` with the same options, to
         reuse its factorisation.
+    k : float in [0, 1], optional, keyword-only
+        If given, solve both boundary conditions and return the blend
+        ``k phi_D + (1 - k) phi_N`` (a :class:`BlendedField`); ``bc`` is then
+        ignored.
 
     Returns
     -------
@@ -168,6 +173,13 @@ def solve(
     check_choice("bc", bc, ("dirichlet", "neumann"))
     check_choice("method", method, METHODS)
     tol = check_tol(tol)
+    if k is not None:
+        from ..superposition import blend, check_k
+
+        k = check_k(k)
+        opts = dict(method=method, tol=tol, maxiter=maxiter, x0=x0, wall=wall, high=high,
+                    low=low, omega=omega)
+        return blend(solve(grid, bc="dirichlet", **opts), solve(grid, bc="neumann", **opts), k)
     if network is None:
         network = build_network(grid, bc=bc, wall=wall, high=high, low=low)
     phi, used, info = solve_network(
