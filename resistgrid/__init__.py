@@ -27,6 +27,38 @@ from .network import Network, build_network, circuit_conductances
 from .solvers import METHODS, solve
 from .superposition import BlendedField, blend
 
+#: Submodules loaded on first attribute access (keeps ``import resistgrid`` light).
+_LAZY_MODULES = ("arm", "control", "io", "nonideal", "normals", "paths", "plotting",
+                 "precision", "spice", "study")
+
+#: Public names re-exported from those submodules, loaded on first access.
+_LAZY_NAMES = {
+    "Path": "paths",
+    "current_path": "paths",
+    "streamline": "paths",
+    "load_map": "io",
+    "load_scenarios": "io",
+    "surface_normals": "normals",
+    "RobustField": "precision",
+    "solve_robust": "precision",
+}
+
+
+def __getattr__(name):
+    import importlib
+
+    if name in _LAZY_MODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    if name in _LAZY_NAMES:
+        mod = importlib.import_module(f"{__name__}.{_LAZY_NAMES[name]}")
+        return getattr(mod, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_MODULES) | set(_LAZY_NAMES))
+
+
 try:
     __version__ = version("resistgrid")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree

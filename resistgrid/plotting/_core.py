@@ -1,10 +1,10 @@
-"""Every figure resistgrid draws.  matplotlib is imported here only, lazily."""
+"""Shared figure helpers and the potential map."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .grid import GOAL, OBSTACLE, SOURCE
+from ..grid import GOAL, OBSTACLE, SOURCE
 
 __all__ = ["new_axes", "plot_field", "plot_labels", "save_figure"]
 
@@ -33,7 +33,7 @@ def new_axes(ax=None, *, figsize=(6, 5)):
 
 def save_figure(fig_or_ax, path, *, dpi: int = 120) -> None:
     """Save a figure (or an Axes' figure) as a PNG, atomically, and close it."""
-    from ._atomic import atomic_write
+    from .._atomic import atomic_write
 
     fig = getattr(fig_or_ax, "figure", fig_or_ax)
     with atomic_write(path, "wb") as fh:
