@@ -115,7 +115,7 @@ class Grid:
         return self.shape[:axis] + (m,) + self.shape[axis + 1 :]
 
     def _check_conductance(self, cond):
-        if np.ndim(cond) == 0 and not isinstance(cond, (list, tuple)):
+        if not isinstance(cond, (list, tuple)) and np.ndim(cond) == 0:
             check_finite_positive("conductance", cond)
             return float(cond)
         arrays = list(cond)

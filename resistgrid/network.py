@@ -225,20 +225,19 @@ class Network:
         return int(self.unknown.sum())
 
     def flat_regions(self) -> list[int]:
-        """Sizes of anchored regions whose anchors are all at one voltage.
+        """Sizes of goal-connected regions that nothing ties to the high rail.
 
-        Such a region (a goal-connected region that nothing ties to the high
-        rail, say) has a constant, gradient-free potential.
+        Every anchor of such a region is at the low rail, so its potential is
+        constant and has no gradient.  (A region tied only to the high rail
+        is the paper's no-path region, phi = 1, and is not reported.)
         """
-        ncomp, comp, anchored, _, _, vmin, vmax = self._components
+        ncomp, comp, anchored, _, _, _, vmax = self._components
         unk = self.unknown.ravel()
         c = comp[unk]
-        cmin = np.full(ncomp, np.inf)
         cmax = np.full(ncomp, -np.inf)
-        np.minimum.at(cmin, c, vmin[unk])
         np.maximum.at(cmax, c, vmax[unk])
         sizes = np.bincount(c, minlength=ncomp)
-        flat = anchored & (cmax - cmin <= 0) & (sizes > 0)
+        flat = anchored & (cmax <= self.low) & (sizes > 0)
         return [int(s) for s in sizes[flat]]
 
     # -- the reduced Kirchhoff system ---------------------------------------
@@ -492,8 +491,8 @@ def build_network(
             warnings.warn(
                 f"{len(flat)} goal-connected region(s) ({sum(flat)} free cells) have no "
                 f"conducting path to a node at a different voltage (bc={bc!r}, "
-                f"wall={wall!r}, no sources reach them): their potential is flat and has "
-                "no gradient; add a SOURCE, use wall='fixed' or bc='dirichlet'",
+                f"wall={wall!r}): their potential is flat and has no gradient; tie them "
+                "to the high rail with a SOURCE cell, wall='fixed', or Dirichlet obstacles",
                 FlatFieldWarning,
                 stacklevel=2,
             )

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from .. import __version__
-from ..exceptions import ResistGridError
+from ..exceptions import ResistGridError, ResistGridWarning
 from . import _demo, _solve
 
 __all__ = ["build_parser", "main"]
@@ -54,8 +55,15 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``resistgrid`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+
+    def show(message, category, *_args, **_kwargs):
+        print(f"resistgrid: warning: {message}", file=sys.stderr)
+
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", ResistGridWarning)
+            warnings.showwarning = show
+            return int(args.func(args) or 0)
     except ResistGridError as exc:
         print(f"resistgrid: error: {exc}", file=sys.stderr)
         return 2
