@@ -252,8 +252,16 @@ class Network:
         nodes and rails.  So :math:`A = \\mathrm{diag}(\\sum g) - G_{uu}` and
         :math:`b_i = \\sum_k g_{ik} v_k`.
         """
-        if "system" in self._cache:
-            return self._cache["system"]
+        gsum, inj = self._components[3:5]
+        unk = self.unknown.ravel()
+        b = inj[unk].copy()
+        A = self._cache.get("A")
+        if A is None:
+            A = self._assemble_matrix(gsum[unk])
+            self._cache["A"] = A
+        return A, b
+
+    def _assemble_matrix(self, gfixed: np.ndarray) -> sp.csr_matrix:
         nu = self.n_unknowns
         check_memory("the reduced Kirchhoff system", nu * (2 * self.ndim + 1) * 40.0)
         imap = self.index_map
@@ -261,9 +269,7 @@ class Network:
         ri, rj = imap[i], imap[j]
         keep = (ri >= 0) & (rj >= 0)
         ri, rj, g = ri[keep], rj[keep], g[keep]
-        gsum, inj = self._components[3:5]
-        unk = self.unknown.ravel()
-        diag = gsum[unk] + np.bincount(ri, weights=g, minlength=nu) + np.bincount(
+        diag = gfixed + np.bincount(ri, weights=g, minlength=nu) + np.bincount(
             rj, weights=g, minlength=nu
         )
         rows = np.concatenate([ri, rj, np.arange(nu)])
@@ -271,9 +277,36 @@ class Network:
         vals = np.concatenate([-g, -g, diag])
         A = sp.csr_matrix((vals, (rows, cols)), shape=(nu, nu))
         A.sum_duplicates()
-        b = inj[unk].copy()
-        self._cache["system"] = (A, b)
-        return A, b
+        return A
+
+    def with_rails(self, *, high: float | None = None, low: float | None = None) -> Network:
+        """The same circuit with other rail voltages.
+
+        Only the right-hand side of the reduced system changes, so the new
+        network shares this one's matrix and factorisations (a direct
+        solve's LU is reused).
+
+        Examples
+        --------
+        >>> import resistgrid as rg
+        >>> net = rg.build_network(rg.gallery.chain(5))
+        >>> phi, *_ = rg.solvers.solve_network(net, method="direct")
+        >>> net2 = net.with_rails(high=2.0)
+        >>> phi2, *_ = rg.solvers.solve_network(net2, method="direct")
+        >>> phi2.tolist(), net2._cache["lu"] is net._cache["lu"]
+        ([0.0, 0.5, 1.0, 1.5, 2.0], True)
+        """
+        import dataclasses
+
+        high = self.high if high is None else float(high)
+        low = self.low if low is None else float(low)
+        for name, v in (("high", high), ("low", low)):
+            if not np.isfinite(v):
+                raise GridError(f"{name} must be a finite voltage; got {v!r}")
+        goal = self.labels == GOAL
+        v_fixed = np.where(self.fixed, np.where(goal, low, high), 0.0)
+        return dataclasses.replace(self, v_fixed=v_fixed, v_wall=high, high=high, low=low,
+                                   _cache=self._cache)
 
     def lift(self, x: np.ndarray) -> np.ndarray:
         """Voltages of every cell from the unknowns' solution ``x``.
@@ -444,7 +477,7 @@ def build_network(
     >>> net = rg.build_network(grid)
     >>> A, b = net.reduced_system()
     >>> A.toarray().tolist(), b.tolist()
-    [[[2.0, -1.0], [-1.0, 2.0]], [0.0, 1.0]]
+    ([[2.0, -1.0], [-1.0, 2.0]], [0.0, 1.0])
     """
     check_choice("bc", bc, BCS)
     check_choice("wall", wall, WALLS)

@@ -335,3 +335,15 @@ def test_too_large_is_refused_before_allocating(monkeypatch):
     monkeypatch.setattr(v, "available_memory", lambda: 10 * 2**20)
     with pytest.raises(ProblemTooLargeError, match=r"GiB of memory is available"):
         rg.solve(rg.gallery.room(200), method="direct")
+
+
+def test_new_rails_reuse_the_factorisation():
+    g = rg.gallery.u_trap(16)
+    net = rg.build_network(g)
+    f1 = rg.solve(g, network=net, method="direct")
+    net2 = net.with_rails(high=3.0, low=1.0)
+    f2 = rg.solve(g, network=net2, method="direct")
+    assert net2._cache["lu"] is net._cache["lu"]
+    np.testing.assert_allclose(f2.phi, 1.0 + 2.0 * f1.phi, atol=1e-12)
+    fresh = rg.solve(g, method="direct", high=3.0, low=1.0)
+    np.testing.assert_allclose(f2.phi, fresh.phi, atol=1e-13)
