@@ -5,41 +5,21 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-import numpy as np
-
-from ..exceptions import GridError, MapFormatError
 from ..grid import Grid
+from ..io import load_map
 
 __all__ = ["add_solver_options", "load_grid", "parse_xy", "print_json"]
 
 
 def load_grid(path: str, **kwargs) -> Grid:
-    """Read a grid from any supported input file.
+    """Read a grid from any map file :func:`resistgrid.io.load_map` reads.
 
-    ``.npy`` label arrays are read here; map formats go through
-    :func:`resistgrid.io.load_map` when that module is available.
+    A MovingAI ``.map``, a ROS map_server ``.yaml`` (with its image), a
+    PGM/PNG image or a ``.npy`` label array; ``kwargs`` go to ``load_map``.
+    Errors name the file (and the line for text formats).
     """
-    p = Path(path)
-    if not p.exists():
-        raise MapFormatError(f"{path}: no such file")
-    try:
-        from ..io import load_map
-    except ImportError:  # pragma: no cover - io ships with the package
-        load_map = None
-    if load_map is not None:
-        return load_map(p, **kwargs)
-    if p.suffix.lower() != ".npy":
-        raise MapFormatError(f"{path}: expected a .npy label array")
-    try:
-        arr = np.load(p, allow_pickle=False)
-    except Exception as exc:
-        raise MapFormatError(f"{path}: not a readable .npy array ({exc})") from None
-    try:
-        return Grid(arr, **kwargs)
-    except GridError as exc:
-        raise GridError(f"{path}: {exc}") from None
+    return load_map(path, **kwargs)
 
 
 def parse_xy(text: str, *, name: str = "cell") -> tuple[int, ...]:
