@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._validation import check_choice, check_memory
-from .exceptions import GridError, MapFormatError
+from .exceptions import GridError, MapFormatError, ProblemTooLargeError
 from .grid import FREE, OBSTACLE, Grid
 
 __all__ = [
@@ -106,15 +106,25 @@ def _read_bytes(path: Path) -> bytes:
         raise _fail(path, f"cannot read the file ({exc.strerror or exc})") from None
 
 
-def _text_lines(data: bytes) -> list[str]:
-    """Lines of a text file, one byte per character (latin-1), CR/LF stripped.
+def _text_lines(data: bytes, *, utf8: bool = False) -> list[str]:
+    """Lines of a text file with CR/LF stripped.
 
-    Splitting on ``\\n`` only (not :meth:`str.splitlines`) keeps line numbers
-    those of an editor even when stray control bytes are in the file.
+    Decoded one byte per character (latin-1), so that columns are byte
+    offsets, or with ``utf8`` as UTF-8 when it is valid UTF-8.  Splitting on
+    ``\\n`` only (not :meth:`str.splitlines`) keeps line numbers those of an
+    editor even when stray control bytes are in the file.
     """
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
-    return [ln.rstrip("\r") for ln in data.decode("latin-1").split("\n")]
+    text = None
+    if utf8:
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            text = None
+    if text is None:
+        text = data.decode("latin-1")
+    return [ln.rstrip("\r") for ln in text.split("\n")]
 
 
 def _drop_trailing_blank(lines: list[str]) -> list[str]:
@@ -195,7 +205,7 @@ def _read_movingai(path: Path) -> np.ndarray:
             path,
             f"expected {height} map rows (height on line {h_line}) after 'map' on line "
             f"{map_line}; the file has only {len(body)}",
-            map_line + len(body) + 1 if body else map_line,
+            map_line + len(body) + 1,
         )
     if len(body) > height:
         raise _fail(
@@ -211,8 +221,8 @@ def _read_movingai(path: Path) -> np.ndarray:
         side = "short" if lengths[r] < width else "long"
         raise _fail(
             path,
-            f"map row {r} is too {side}: {int(lengths[r])} characters, expected width "
-            f"{width} (line {w_line})",
+            f"map row {r} is too {side}: {int(lengths[r])} characters, expected {width} "
+            f"(the width on line {w_line})",
             first + r,
         )
     codes = np.frombuffer("".join(body).encode("latin-1"), dtype=np.uint8)
@@ -283,17 +293,12 @@ _SCEN_FIELDS = ("bucket", "map", "map width", "map height", "start x", "start y"
                 "goal x", "goal y", "optimal length")
 
 
-def _parse_int_field(path: Path, line: int, name: str, token: str, *, positive: bool) -> int:
-    if not _INT_RE.fullmatch(token):
-        raise _fail(path, f"{name} must be a non-negative integer; got {_show(token)}", line)
-    value = int(token)
-    if positive and value <= 0:
-        raise _fail(path, f"{name} must be a positive integer; got {value}", line)
-    return value
+def _is_count(token: str) -> bool:
+    return token.isascii() and token.isdigit() and len(token) <= 30
 
 
 def _parse_scen_row(path: Path, lineno: int, raw: str) -> Scenario:
-    fields = [f.strip() for f in raw.split("\t")]
+    fields = raw.split("\t")
     if len(fields) != 9:
         fields = raw.split()
     if len(fields) != 9:
@@ -303,12 +308,17 @@ def _parse_scen_row(path: Path, lineno: int, raw: str) -> Scenario:
             f"{_show(raw, 80)}",
             lineno,
         )
-    bucket = _parse_int_field(path, lineno, "bucket", fields[0], positive=False)
-    name = fields[1]
-    w, h = (_parse_int_field(path, lineno, n, t, positive=True)
-            for n, t in (("map width", fields[2]), ("map height", fields[3])))
-    sx, sy, gx, gy = (_parse_int_field(path, lineno, n, t, positive=False)
-                      for n, t in zip(_SCEN_FIELDS[4:8], fields[4:8]))
+    fields = [f.strip() for f in fields]
+    ints = [fields[0], *fields[2:8]]
+    if not all(map(_is_count, ints)):
+        for name, tok in zip(_SCEN_FIELDS[:1] + _SCEN_FIELDS[2:8], ints):
+            if not _is_count(tok):
+                raise _fail(path, f"{name} must be a non-negative integer; got {_show(tok)}",
+                            lineno)
+    bucket, w, h, sx, sy, gx, gy = map(int, ints)
+    for name, value in (("map width", w), ("map height", h)):
+        if value <= 0:
+            raise _fail(path, f"{name} must be a positive integer; got {value}", lineno)
     try:
         opt = float(fields[8])
     except ValueError:
@@ -320,7 +330,42 @@ def _parse_scen_row(path: Path, lineno: int, raw: str) -> Scenario:
         if x >= w or y >= h:
             raise _fail(path, f"{what} (x={x}, y={y}) lies outside the {w} x {h} map "
                         "(width x height) the row declares", lineno)
-    return Scenario(bucket, name, w, h, (sx, sy), (gx, gy), opt, lineno)
+    return Scenario(bucket, fields[1], w, h, (sx, sy), (gx, gy), opt, lineno)
+
+
+def _parse_scen_fast(numbered: list[tuple[int, str]]) -> list[Scenario] | None:
+    """Column-wise parse of well-formed tab-separated rows; None if any row is not."""
+    if not numbered:
+        return []
+    rows = [raw.split("\t") for _, raw in numbered]
+    if any(len(r) != 9 for r in rows):
+        return None
+    cols = list(zip(*rows))
+    ints = [cols[0], *cols[2:8]]
+    for col in ints:
+        if not all(col):
+            return None
+        joined = "".join(col)
+        if not (joined.isascii() and joined.isdigit()) or max(map(len, col)) > 30:
+            return None
+    bucket, w, h, sx, sy, gx, gy = (list(map(int, col)) for col in ints)
+    try:
+        opt = np.array(cols[8], dtype=np.float64)
+    except ValueError:
+        return None
+    ok = (
+        bool(np.isfinite(opt).all() and (opt >= 0).all()) and min(w) > 0 and min(h) > 0
+        and all(x < n for x, n in zip(sx, w)) and all(x < n for x, n in zip(gx, w))
+        and all(y < n for y, n in zip(sy, h)) and all(y < n for y, n in zip(gy, h))
+    )
+    if not ok:
+        return None
+    names = [n.strip() for n in cols[1]]
+    return [
+        Scenario(*vals)
+        for vals in zip(bucket, names, w, h, zip(sx, sy), zip(gx, gy), opt.tolist(),
+                        (ln for ln, _ in numbered))
+    ]
 
 
 def load_scenarios(path: str | PathLike[str], *, grid: Grid | None = None) -> list[Scenario]:
@@ -373,7 +418,7 @@ def load_scenarios(path: str | PathLike[str], *, grid: Grid | None = None) -> li
     >>> tmp.cleanup()
     """
     p = _existing_file(path, "scenario")
-    lines = _text_lines(_read_bytes(p))
+    lines = _text_lines(_read_bytes(p), utf8=True)
     header_line = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if header_line is None:
         raise _fail(p, "empty file; expected a 'version 1' header line", 1)
@@ -387,11 +432,11 @@ def load_scenarios(path: str | PathLike[str], *, grid: Grid | None = None) -> li
     if not version_ok:
         raise _fail(p, f"expected a 'version 1' header; got {_show(lines[header_line])}",
                     header_line + 1)
-    out = [
-        _parse_scen_row(p, i + 1, raw)
-        for i, raw in enumerate(lines[header_line + 1:], start=header_line + 1)
-        if raw.strip()
-    ]
+    numbered = [(i + 1, raw) for i, raw in enumerate(lines[header_line + 1:],
+                                                   start=header_line + 1) if raw.strip()]
+    out = _parse_scen_fast(numbered)
+    if out is None:  # something is off: parse row by row to say where
+        out = [_parse_scen_row(p, lineno, raw) for lineno, raw in numbered]
     if grid is not None:
         _check_scenarios_on(p, out, grid)
     return out
@@ -503,8 +548,11 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
                     im = im.convert("RGB")
                 mode = im.mode
                 arr = np.asarray(im)
-    except Image.DecompressionBombError as exc:
-        raise MapFormatError(f"{path}: image too large to read ({exc})") from None
+    except Image.DecompressionBombError:
+        raise ProblemTooLargeError(
+            f"{path}: the image header declares more than {2 * Image.MAX_IMAGE_PIXELS} "
+            "pixels, too many to read safely"
+        ) from None
     except MapFormatError:
         raise
     except GridError:
@@ -864,10 +912,10 @@ def load_map(
                         f"occupied_thresh ({params['occupied_thresh']})")
         try:
             grey, alpha, ncolour = _read_image(img)
-        except MapFormatError as exc:
+        except GridError as exc:
             if named is None:
                 raise
-            raise MapFormatError(f"{exc} (the image named on line {named} of {p})") from None
+            raise type(exc)(f"{exc} (the image named on line {named} of {p})") from None
         occ = _classify(grey, alpha, ncolour, **params)
         labels = _labels_from_occupancy(occ, unknown)
     for key in ("resolution", "origin"):
