@@ -1,0 +1,1122 @@
+"""Robot paths from a solved field: streamlines, the current read-out, no-path decisions.
+
+A cell ``(i, j, ...)`` of the grid is the box of side one centred on the
+continuous point ``(i, j, ...)``: continuous coordinates are array-index
+coordinates.  Walls are the faces between cells.  Everything here reads the
+field through its *faces*: per cell and axis, the descent velocity across
+the low and the high face, which is the potential difference across that
+resistor (0 where the edge is open).  Inside a cell each velocity component
+is the linear interpolation between the cell's two faces along that axis
+(the lowest-order Raviart-Thomas interpolation of the discrete gradient,
+Pollock's particle-tracking scheme).  So
+
+* the normal velocity on a face is the same seen from both cells, and a
+  face into an obstacle either repels (Dirichlet) or carries no flow at all
+  (Neumann): a streamline never enters an obstacle, and never grazes into
+  it half a cell early;
+* the velocity component along an axis depends only on the coordinate along
+  that axis, so the motion inside a cell is integrated exactly (one
+  exponential per axis) and a streamline is advanced one cell face at a
+  time, with no step-size control to tune and no step that can jump a wall.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+from numba import njit
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ._validation import check_choice
+from .exceptions import GridError
+from .grid import FREE, GOAL, OBSTACLE, SOURCE
+from .network import Network, _axis_slice, _pair_views, pair_indices
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .field import Field
+
+__all__ = [
+    "STATUSES",
+    "Path",
+    "current_path",
+    "descent_faces",
+    "goal_connected",
+    "has_descent",
+    "sample_gradient",
+    "streamline",
+    "valid_cells",
+]
+
+#: The possible ``Path.status`` values.
+STATUSES = ("reached", "no_path", "stalled")
+
+# kernel status codes
+_REACHED, _FLAT, _TRAPPED, _BLOCKED, _MAXSTEPS = 0, 1, 2, 3, 4
+_REASONS = {
+    _FLAT: "the potential is flat here (no potential difference across any face)",
+    _TRAPPED: "no face of this cell leads downhill (a discrete local minimum)",
+    _BLOCKED: "the next face leads into an obstacle, a source or off the grid",
+    _MAXSTEPS: "the step limit was reached",
+}
+
+
+# ---------------------------------------------------------------------------
+# the face representation of a field
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class _Faces:
+    """Descent velocities across the faces of every cell (flattened, C order).
+
+    ``vplus[a, i]`` / ``vminus[a, i]``: the component along ``+e_a`` of the
+    descent velocity on the high / low face of cell ``i``, in potential
+    difference units (0 on open edges).  ``representation`` says whether
+    they are plain differences of ``phi`` or relative differences of ``u``.
+    """
+
+    vplus: np.ndarray
+    vminus: np.ndarray
+    shape: np.ndarray
+    strides: np.ndarray
+    periodic: np.ndarray
+    spacing: np.ndarray
+    goal: np.ndarray
+    blocked: np.ndarray
+    connected: np.ndarray
+    representation: str
+
+
+_FACE_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _conducts(net: Network) -> tuple[list[np.ndarray], list]:
+    """Per axis, pair masks of conducting edges and (lo, hi) wall masks."""
+    pairs = [ga > 0 for ga in net.g]
+    walls = []
+    for a in range(net.ndim):
+        w = net.g_wall[a]
+        walls.append(None if w is None else (w[0] > 0, w[1] > 0))
+    return pairs, walls
+
+
+def _faces_from_differences(diff_pairs, wall_lo, wall_hi, shape, periodic):
+    """Assemble (vplus, vminus) of shape (ndim, *shape) from per-pair descent
+    differences along each axis plus the wall faces of non-periodic axes."""
+    nd = len(shape)
+    vplus = np.zeros((nd,) + tuple(shape))
+    vminus = np.zeros((nd,) + tuple(shape))
+    for a in range(nd):
+        d = diff_pairs[a]
+        if periodic[a]:
+            vplus[a] = d
+            vminus[a] = np.roll(d, 1, axis=a)
+        else:
+            vplus[a][_axis_slice(nd, a, slice(0, -1))] = d
+            vminus[a][_axis_slice(nd, a, slice(1, None))] = d
+            vplus[a][_axis_slice(nd, a, slice(-1, None))] = wall_hi[a]
+            vminus[a][_axis_slice(nd, a, slice(0, 1))] = wall_lo[a]
+    return vplus, vminus
+
+
+def _phi_faces(phi: np.ndarray, net: Network, sign: float):
+    """Descent differences of a potential: ``sign * (phi_i - phi_{i+1})``."""
+    pairs, walls = _conducts(net)
+    nd = phi.ndim
+    diffs, wlo, whi = [], [], []
+    for a in range(nd):
+        lo, hi = _pair_views(phi, a, net.periodic[a])
+        diffs.append(np.where(pairs[a], sign * (lo - hi), 0.0))
+        if walls[a] is None:
+            wlo.append(None)
+            whi.append(None)
+            continue
+        first = phi[_axis_slice(nd, a, slice(0, 1))]
+        last = phi[_axis_slice(nd, a, slice(-1, None))]
+        wlo.append(np.where(walls[a][0], sign * (net.v_wall - first), 0.0))
+        whi.append(np.where(walls[a][1], sign * (last - net.v_wall), 0.0))
+    return _faces_from_differences(diffs, wlo, whi, phi.shape, net.periodic)
+
+
+def _log_faces(log_u: np.ndarray, net: Network):
+    """Relative descent velocities of ``u`` seen from each cell:
+    ``(u_j - u_i) / u_i = expm1(log u_j - log u_i)`` towards neighbour ``j``.
+
+    Obstacles, sources and the wall have ``u = 0`` (relative value -1); cells
+    with ``u = 0`` themselves carry no velocity.
+    """
+    pairs, walls = _conducts(net)
+    nd = log_u.ndim
+    shape = log_u.shape
+    vplus = np.zeros((nd,) + shape)
+    vminus = np.zeros((nd,) + shape)
+    live = np.isfinite(log_u)
+    with np.errstate(invalid="ignore"):
+        for a in range(nd):
+            per = net.periodic[a]
+            nb_hi = np.roll(log_u, -1, axis=a)
+            nb_lo = np.roll(log_u, 1, axis=a)
+            c_hi = np.zeros(shape, dtype=bool)
+            c_lo = np.zeros(shape, dtype=bool)
+            if per:
+                c_hi[...] = pairs[a]
+                c_lo[...] = np.roll(pairs[a], 1, axis=a)
+            else:
+                c_hi[_axis_slice(nd, a, slice(0, -1))] = pairs[a]
+                c_lo[_axis_slice(nd, a, slice(1, None))] = pairs[a]
+                nb_hi[_axis_slice(nd, a, slice(-1, None))] = -np.inf
+                nb_lo[_axis_slice(nd, a, slice(0, 1))] = -np.inf
+                if walls[a] is not None:
+                    c_lo[_axis_slice(nd, a, slice(0, 1))] = walls[a][0]
+                    c_hi[_axis_slice(nd, a, slice(-1, None))] = walls[a][1]
+            vp = np.expm1(nb_hi - log_u)
+            vm = -np.expm1(nb_lo - log_u)
+            vplus[a] = np.where(c_hi & live, vp, 0.0)
+            vminus[a] = np.where(c_lo & live, vm, 0.0)
+    return vplus, vminus
+
+
+def goal_connected(network: Network) -> np.ndarray:
+    """Free cells joined to some goal cell by a chain of conducting free edges.
+
+    This is the graph-connectivity side of the no-path decision: a robot at
+    any other free cell has no path to a goal.
+
+    Parameters
+    ----------
+    network : Network
+
+    Returns
+    -------
+    bool ndarray of the grid's shape
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> grid = rg.Grid(np.array([[2, 0, 1, 0]]))
+    >>> rg.paths.goal_connected(rg.build_network(grid)).tolist()
+    [[False, True, False, False]]
+    """
+    labels = network.labels
+    free = (labels == FREE).ravel()
+    goal = (labels == GOAL).ravel()
+    n = labels.size
+    ii, jj = [], []
+    touches = np.zeros(n, dtype=bool)
+    for a in range(network.ndim):
+        lo, hi = pair_indices(network.shape, a, network.periodic[a])
+        lo, hi = lo.ravel(), hi.ravel()
+        on = network.g[a].ravel() > 0
+        both = on & free[lo] & free[hi]
+        ii.append(lo[both])
+        jj.append(hi[both])
+        touches[lo[on & free[lo] & goal[hi]]] = True
+        touches[hi[on & free[hi] & goal[lo]]] = True
+    i = np.concatenate(ii)
+    j = np.concatenate(jj)
+    adj = coo_matrix((np.ones(i.size, dtype=np.int8), (i, j)), shape=(n, n))
+    ncomp, comp = connected_components(adj, directed=False)
+    good = np.zeros(ncomp, dtype=bool)
+    good[comp[touches]] = True
+    return (good[comp] & free).reshape(network.shape)
+
+
+def _descent_network(fld) -> Network:
+    """The network whose edges the streamline may cross (Neumann for a blend:
+    its open edges are the obstacle faces; conducting free edges agree)."""
+    neumann = getattr(fld, "neumann", None)
+    return neumann.network if neumann is not None else fld.network
+
+
+def _build_faces(fld, representation: str) -> _Faces:
+    net = fld.network
+    shape = tuple(fld.phi.shape)
+    sign = 1.0 if net.high >= net.low else -1.0
+    if representation == "log_u":
+        vplus, vminus = _log_faces(np.asarray(fld.log_u, dtype=np.float64), net)
+    elif getattr(fld, "dirichlet", None) is not None:  # a k-blend of two circuits
+        k = fld.k
+        dp, dm = _phi_faces(fld.dirichlet.phi, fld.dirichlet.network, sign)
+        npl, nm = _phi_faces(fld.neumann.phi, fld.neumann.network, sign)
+        vplus, vminus = k * dp + (1 - k) * npl, k * dm + (1 - k) * nm
+    else:
+        vplus, vminus = _phi_faces(fld.phi, net, sign)
+    labels = fld.grid.labels
+    nd = len(shape)
+    strides = np.array([int(np.prod(shape[a + 1 :])) for a in range(nd)], dtype=np.int64)
+    return _Faces(
+        vplus=np.ascontiguousarray(vplus.reshape(nd, -1)),
+        vminus=np.ascontiguousarray(vminus.reshape(nd, -1)),
+        shape=np.array(shape, dtype=np.int64),
+        strides=strides,
+        periodic=np.array(fld.grid.periodic, dtype=np.bool_),
+        spacing=np.array(fld.grid.spacing, dtype=np.float64),
+        goal=(labels == GOAL).ravel(),
+        blocked=((labels == OBSTACLE) | (labels == SOURCE)).ravel(),
+        connected=goal_connected(_descent_network(fld)).ravel(),
+        representation=representation,
+    )
+
+
+def _representation(fld) -> str:
+    return "log_u" if getattr(fld, "log_u", None) is not None else "phi"
+
+
+def descent_faces(fld: Field, *, representation: str | None = None) -> _Faces:
+    """The (cached) face velocities of a field, see the module notes."""
+    rep = representation or _representation(fld)
+    per_field = _FACE_CACHE.setdefault(fld, {})
+    if rep not in per_field:
+        per_field[rep] = _build_faces(fld, rep)
+    return per_field[rep]
+
+
+def has_descent(fld: Field, *, representation: str | None = None) -> np.ndarray:
+    """Cells with at least one face that leads strictly downhill.
+
+    In exact arithmetic every goal-connected free cell of a harmonic field
+    has one (the discrete maximum principle); in floating point a Dirichlet
+    potential loses it where ``phi`` rounds to the high rail.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> f = rg.solve(rg.gallery.corridor(60), method="direct")
+    >>> bool(rg.paths.has_descent(f)[1, 50])   # phi == 1.0 exactly there
+    False
+    """
+    fc = descent_faces(fld, representation=representation)
+    out = ((fc.vplus > 0) | (fc.vminus < 0)).any(axis=0)
+    return out.reshape(tuple(fc.shape))
+
+
+# ---------------------------------------------------------------------------
+# numba kernels
+# ---------------------------------------------------------------------------
+@njit(cache=True, nogil=True)
+def _phi1(y):
+    """(exp(y) - 1) / y, continuous at 0."""
+    if abs(y) < 1e-8:
+        return 1.0 + 0.5 * y
+    return math.expm1(y) / y
+
+
+@njit(cache=True, nogil=True)
+def _exit_time(s0, vlo, vhi):
+    """Time for s' = vlo + (vhi - vlo)(s + 1/2) to leave [-1/2, 1/2] from s0,
+    and the direction (+1, -1; 0 and inf if it never leaves)."""
+    b = vhi - vlo
+    v0 = vlo + b * (s0 + 0.5)
+    if v0 > 0.0 and vhi > 0.0:
+        target, direction = 0.5, 1
+    elif v0 < 0.0 and vlo < 0.0:
+        target, direction = -0.5, -1
+    else:
+        return np.inf, 0
+    d = target - s0
+    z = b * d / v0
+    if abs(z) < 1e-10:
+        t = d / v0 * (1.0 - 0.5 * z)
+    else:
+        t = d / v0 * (math.log1p(z) / z)
+    return t, direction
+
+
+@njit(cache=True, nogil=True)
+def _grow(arr, n):
+    out = np.empty((max(2 * arr.shape[0], n),) + arr.shape[1:], arr.dtype)
+    out[: arr.shape[0]] = arr
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _cell_velocities(flat, vplus, vminus, spacing, vlo, vhi):
+    """Fill vlo / vhi (index units, normalised); return the scale (0 = flat)."""
+    nd = vlo.shape[0]
+    scale = 0.0
+    for a in range(nd):
+        h2 = spacing[a] * spacing[a]
+        vlo[a] = vminus[a, flat] / h2
+        vhi[a] = vplus[a, flat] / h2
+        scale = max(scale, abs(vlo[a]), abs(vhi[a]))
+    if scale > 0.0:
+        for a in range(nd):
+            vlo[a] /= scale
+            vhi[a] /= scale
+    return scale
+
+
+@njit(cache=True, nogil=True)
+def _trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, max_cells,
+           substeps, record):
+    """Exact cell-by-cell integration of the face-interpolated descent field.
+
+    Returns (status, points, n_points, cells, n_cells, length, world_length).
+    """
+    nd = shape.shape[0]
+    c = np.empty(nd, np.int64)
+    s = np.empty(nd)
+    flat = 0
+    for a in range(nd):
+        ci = math.floor(x0[a] + 0.5)
+        if periodic[a]:
+            ci %= shape[a]
+        c[a] = ci
+        s[a] = x0[a] - math.floor(x0[a] + 0.5)
+        flat += ci * strides[a]
+    cap = 256 if record else 1
+    pts = np.empty((cap, nd))
+    cells = np.empty(cap, np.int64)
+    npts = 0
+    ncells = 0
+    if record:
+        for a in range(nd):
+            pts[0, a] = c[a] + s[a]
+        cells[0] = flat
+        npts = 1
+        ncells = 1
+    length = 0.0
+    wlength = 0.0
+    vlo = np.empty(nd)
+    vhi = np.empty(nd)
+    snew = np.empty(nd)
+    sprev = np.empty(nd)
+    status = _MAXSTEPS
+    kicks = 0
+    steps = 0
+    while steps <= max_cells:
+        if goal[flat]:
+            # finish at the goal cell's centre
+            seg = 0.0
+            wseg = 0.0
+            for a in range(nd):
+                seg += s[a] * s[a]
+                wseg += (s[a] * spacing[a]) ** 2
+                s[a] = 0.0
+            length += math.sqrt(seg)
+            wlength += math.sqrt(wseg)
+            if record and seg > 0.0:
+                if npts + 1 > pts.shape[0]:
+                    pts = _grow(pts, npts + 1)
+                for a in range(nd):
+                    pts[npts, a] = c[a]
+                npts += 1
+            status = _REACHED
+            break
+        if _cell_velocities(flat, vplus, vminus, spacing, vlo, vhi) == 0.0:
+            status = _FLAT
+            break
+        tmin = np.inf
+        axis = -1
+        direction = 0
+        for a in range(nd):
+            t, d = _exit_time(s[a], vlo[a], vhi[a])
+            if t < tmin:
+                tmin, axis, direction = t, a, d
+        if axis < 0:
+            # at rest on every axis: a stagnation point; leave it towards the
+            # strongest outflow face, or stop if there is none
+            best = 0.0
+            for a in range(nd):
+                if vhi[a] > best:
+                    best, axis, direction = vhi[a], a, 1
+                if -vlo[a] > best:
+                    best, axis, direction = -vlo[a], a, -1
+            if axis < 0 or kicks > 4 * nd:
+                status = _TRAPPED
+                break
+            s[axis] = min(0.5, max(-0.5, s[axis] + direction * 1e-7))
+            kicks += 1
+            continue
+        nsub = substeps if record else 1
+        for a in range(nd):
+            sprev[a] = s[a]
+        for k in range(1, nsub + 1):
+            t = tmin * k / nsub
+            for a in range(nd):
+                if k == nsub and a == axis:
+                    snew[a] = 0.5 * direction
+                    continue
+                b = vhi[a] - vlo[a]
+                v0 = vlo[a] + b * (s[a] + 0.5)
+                snew[a] = min(0.5, max(-0.5, s[a] + v0 * t * _phi1(b * t)))
+            seg = 0.0
+            wseg = 0.0
+            for a in range(nd):
+                dd = snew[a] - sprev[a]
+                seg += dd * dd
+                wseg += (dd * spacing[a]) ** 2
+                sprev[a] = snew[a]
+            length += math.sqrt(seg)
+            wlength += math.sqrt(wseg)
+            if record:
+                if npts + 1 > pts.shape[0]:
+                    pts = _grow(pts, npts + 1)
+                for a in range(nd):
+                    pts[npts, a] = c[a] + snew[a]
+                npts += 1
+        for a in range(nd):
+            s[a] = snew[a]
+        # cross the face
+        ci = c[axis] + direction
+        if ci < 0 or ci >= shape[axis]:
+            if not periodic[axis]:
+                status = _BLOCKED
+                break
+            ci %= shape[axis]
+        nflat = flat + (ci - c[axis]) * strides[axis]
+        if blocked[nflat]:
+            status = _BLOCKED
+            break
+        wrapped = abs(ci - c[axis]) != 1
+        c[axis] = ci
+        s[axis] = -0.5 * direction
+        flat = nflat
+        kicks = 0
+        steps += 1
+        if record:
+            if wrapped:  # repeat the crossing point on the other side of the wrap
+                if npts + 1 > pts.shape[0]:
+                    pts = _grow(pts, npts + 1)
+                for a in range(nd):
+                    pts[npts, a] = c[a] + s[a]
+                npts += 1
+            if ncells + 1 > cells.shape[0]:
+                cells = _grow(cells, ncells + 1)
+            cells[ncells] = flat
+            ncells += 1
+    return status, pts, npts, cells, ncells, length, wlength
+
+
+@njit(cache=True, nogil=True)
+def _trace_many(starts, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+                max_cells):
+    """Status and length of the streamline from each start (no points kept)."""
+    n = starts.shape[0]
+    status = np.empty(n, np.int64)
+    lengths = np.empty(n)
+    for i in range(n):
+        st, _, _, _, _, ln, _ = _trace(starts[i], vplus, vminus, shape, strides, periodic,
+                                       spacing, goal, blocked, max_cells, 1, False)
+        status[i] = st
+        lengths[i] = ln
+    return status, lengths
+
+
+@njit(cache=True, nogil=True)
+def _follow(flat0, iplus, iminus, shape, strides, periodic, goal, blocked, max_cells):
+    """Largest-branch-current walk; returns (status, cells, n_cells)."""
+    nd = shape.shape[0]
+    c = np.empty(nd, np.int64)
+    rem = flat0
+    for a in range(nd):
+        c[a] = rem // strides[a]
+        rem -= c[a] * strides[a]
+    cells = np.empty(256, np.int64)
+    cells[0] = flat0
+    n = 1
+    flat = flat0
+    status = _MAXSTEPS
+    for _ in range(max_cells + 1):
+        if goal[flat]:
+            status = _REACHED
+            break
+        best = 0.0
+        axis = -1
+        direction = 0
+        anyflow = False
+        for a in range(nd):
+            ip = iplus[a, flat]
+            im = iminus[a, flat]
+            if ip != 0.0 or im != 0.0:
+                anyflow = True
+            if ip > best:
+                best, axis, direction = ip, a, 1
+            if im > best:
+                best, axis, direction = im, a, -1
+        if axis < 0:
+            status = _TRAPPED if anyflow else _FLAT
+            break
+        ci = c[axis] + direction
+        if ci < 0 or ci >= shape[axis]:
+            if not periodic[axis]:
+                status = _BLOCKED
+                break
+            ci %= shape[axis]
+        nflat = flat + (ci - c[axis]) * strides[axis]
+        if blocked[nflat]:
+            status = _BLOCKED
+            break
+        c[axis] = ci
+        flat = nflat
+        if n + 1 > cells.shape[0]:
+            cells = _grow(cells, n + 1)
+        cells[n] = flat
+        n += 1
+    return status, cells, n
+
+
+@njit(cache=True, nogil=True)
+def _sample(points, vplus, vminus, shape, strides, periodic, spacing, out):
+    """Face-interpolated descent velocity (physical units) at continuous points."""
+    nd = shape.shape[0]
+    for p in range(points.shape[0]):
+        flat = 0
+        for a in range(nd):
+            ci = math.floor(points[p, a] + 0.5)
+            if periodic[a]:
+                ci %= shape[a]
+            flat += ci * strides[a]
+        for a in range(nd):
+            s = points[p, a] - math.floor(points[p, a] + 0.5)
+            lo = vminus[a, flat]
+            hi = vplus[a, flat]
+            out[p, a] = (lo + (hi - lo) * (s + 0.5)) / spacing[a]
+
+
+# ---------------------------------------------------------------------------
+# the public API
+# ---------------------------------------------------------------------------
+@dataclass(eq=False)
+class Path:
+    """A robot path on a grid.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, ndim)
+        The path in continuous array-index coordinates (cell ``(i, j)`` is
+        centred on ``(i, j)``); periodic axes are kept in ``[-1/2, n - 1/2)``,
+        so the path jumps where it wraps (the crossing point is repeated on
+        both sides).  A streamline has a point on every face it crosses and
+        ``substeps - 1`` points inside each cell; a reached path ends at the
+        goal cell's centre.
+    cells : ndarray of int, shape (M, ndim)
+        The cells visited, in order, starting with the start cell.
+    status : {"reached", "no_path", "stalled"}
+        ``"reached"``: the path ends in a goal cell.  ``"no_path"``: no goal
+        can be reached from the start (the field is flat at the high rail
+        there and the graph agrees).  ``"stalled"``: the descent stopped
+        somewhere else (see ``message``); this never happens from a
+        goal-connected cell of a precision-robust field.
+    length : float
+        Euclidean length in cells (array-index units).
+    length_world : float
+        Length with the grid's ``spacing`` applied (per-axis units).
+    length_m : float or None
+        ``length * grid.resolution`` when the grid has a resolution (metres).
+    start, goal : tuple of int
+        Start cell and the goal cell reached (None unless reached).
+    method : {"streamline", "current"}
+    representation : {"phi", "log_u"}
+        Which form of the potential was descended.
+    message : str
+        Why a path stalled or has no goal ("" when reached).
+    field : Field
+        The field that was descended.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    status: str
+    length: float
+    length_world: float
+    length_m: float | None
+    start: tuple
+    goal: tuple | None
+    method: str
+    representation: str
+    message: str = ""
+    field: Field | None = field(default=None, repr=False)
+
+    @property
+    def reached(self) -> bool:
+        """Whether the path ends in a goal cell."""
+        return self.status == "reached"
+
+    def xy(self) -> list[list[float]]:
+        """The points of a 2-D path as ``[x, y] = [column, row]`` pairs."""
+        pts = np.asarray(self.points)
+        return [[float(p[-1]), float(p[0])] for p in pts] if pts.shape[1] == 2 else (
+            pts[:, ::-1].tolist()
+        )
+
+    def plot(self, ax=None, **kwargs):
+        """Draw the path over the field (or the labels); returns the Axes."""
+        from .plotting._paths import plot_path
+
+        return plot_path(self, ax=ax, **kwargs)
+
+    def __repr__(self) -> str:
+        return (
+            f"Path(status={self.status!r}, length={self.length:.3f}, start={self.start}, "
+            f"goal={self.goal}, points={len(self.points)}, method={self.method!r}, "
+            f"representation={self.representation!r})"
+        )
+
+
+def _start_point(start, grid) -> tuple[np.ndarray, tuple[int, ...]]:
+    try:
+        x = np.asarray(start, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise GridError(f"start must be a cell or point of {grid.ndim} coordinates; "
+                        f"got {start!r}") from None
+    if x.size != grid.ndim or not np.isfinite(x).all():
+        raise GridError(f"start must have {grid.ndim} finite coordinates for a grid of shape "
+                        f"{grid.shape}; got {start!r}")
+    cell = np.floor(x + 0.5).astype(np.int64)
+    for a, n in enumerate(grid.shape):
+        if grid.periodic[a]:
+            shift = cell[a] // n
+            cell[a] -= shift * n
+            x[a] -= shift * n
+        elif not 0 <= cell[a] < n:
+            raise GridError(f"start {tuple(start)} lies outside the grid of shape {grid.shape}")
+    cell_t = tuple(int(v) for v in cell)
+    if grid.labels[cell_t] == OBSTACLE:
+        raise GridError(f"start {cell_t} lies inside an obstacle")
+    return x, cell_t
+
+
+def _check_max_cells(max_cells, size: int) -> int:
+    if max_cells is None:
+        return 4 * size + 16
+    if isinstance(max_cells, bool) or int(max_cells) != max_cells or int(max_cells) < 1:
+        raise GridError(f"max_cells must be a positive integer or None; got {max_cells!r}")
+    return int(max_cells)
+
+
+def _start_connected(fc: _Faces, labels: np.ndarray, flat: int) -> bool:
+    """Graph side of the no-path decision for the start cell.  A source cell
+    (the start held at the high rail) counts as connected when one of its
+    conducting neighbours is."""
+    if labels[flat] != SOURCE:
+        return bool(fc.connected[flat])
+    nd = fc.shape.shape[0]
+    c = np.array(np.unravel_index(flat, tuple(fc.shape)))
+    for a in range(nd):
+        for d, v in ((1, fc.vplus[a, flat]), (-1, fc.vminus[a, flat])):
+            if v == 0:
+                continue
+            nb = c.copy()
+            nb[a] += d
+            if fc.periodic[a]:
+                nb[a] %= fc.shape[a]
+            elif not 0 <= nb[a] < fc.shape[a]:
+                continue
+            j = int(np.ravel_multi_index(tuple(nb), tuple(fc.shape)))
+            if fc.connected[j] or fc.goal[j]:
+                return True
+    return False
+
+
+def _flat_is_no_path(fld, fc: _Faces, flat: int) -> bool:
+    """The paper's criterion at the start (grad phi = 0 and phi at the high
+    rail), cross-checked with the graph: True only when both say 'no path'."""
+    at_rail = float(np.asarray(fld.phi).ravel()[flat]) == fld.high
+    zero_grad = not (np.any(fc.vplus[:, flat] != 0) or np.any(fc.vminus[:, flat] != 0))
+    return at_rail and zero_grad and not _start_connected(fc, fld.grid.labels.ravel(), flat)
+
+
+def _needs_robust(fld) -> bool:
+    """A plain Dirichlet field whose float64 potential has lost the descent
+    somewhere in the goal-connected free space."""
+    if _representation(fld) != "phi" or fld.bc != "dirichlet":
+        return False
+    fc = descent_faces(fld)
+    ok = ((fc.vplus > 0) | (fc.vminus < 0)).any(axis=0)
+    return bool((fc.connected & ~ok).any())
+
+
+def _robust_companion(fld):
+    """The precision-robust field of the same problem (cached on the field)."""
+    per_field = _FACE_CACHE.setdefault(fld, {})
+    if "robust_field" not in per_field:
+        from .precision import solve_robust
+
+        net = fld.network
+        per_field["robust_field"] = solve_robust(
+            fld.grid, bc=fld.bc, wall=net.wall, high=net.high, low=net.low, network=net
+        )
+    return per_field["robust_field"]
+
+
+def _choose_field(fld, robust):
+    check_choice("robust", robust if isinstance(robust, str) else str(robust),
+                 ("auto", "True", "False"))
+    if robust is True or robust == "True":
+        if _representation(fld) == "phi":
+            if fld.bc != "dirichlet":
+                raise GridError(f"robust=True needs a Dirichlet field; got bc={fld.bc!r}")
+            return _robust_companion(fld)
+        return fld
+    if robust == "auto" and _needs_robust(fld):
+        return _robust_companion(fld)
+    return fld
+
+
+def _finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlength,
+            method) -> Path:
+    shape = tuple(int(v) for v in fc.shape)
+    cells = np.array(np.unravel_index(cells_flat, shape)).T.astype(np.int64)
+    last = int(cells_flat[-1])
+    if status == _REACHED:
+        st, goal, msg = "reached", tuple(int(v) for v in cells[-1]), ""
+    elif status == _FLAT and _flat_is_no_path(used, fc, last) and len(cells_flat) == 1:
+        st, goal = "no_path", None
+        msg = (f"no goal is reachable from {start_cell}: the potential there is at the high "
+               "rail with zero gradient and the cell is not connected to any goal")
+    else:
+        st, goal = "stalled", None
+        where = tuple(int(v) for v in cells[-1])
+        msg = f"stopped at cell {where}: {_REASONS.get(status, 'unknown')}"
+        if _start_connected(fc, fld.grid.labels.ravel(), int(cells_flat[0])):
+            msg += " although the start is connected to a goal"
+    res = fld.grid.resolution
+    return Path(
+        points=points,
+        cells=cells,
+        status=st,
+        length=float(length),
+        length_world=float(wlength),
+        length_m=None if res is None else float(length) * float(res),
+        start=start_cell,
+        goal=goal,
+        method=method,
+        representation=fc.representation,
+        message=msg,
+        field=used,
+    )
+
+
+def streamline(
+    field: Field,
+    start: Sequence[float] | npt.ArrayLike,
+    *,
+    robust: bool | str = "auto",
+    substeps: int = 4,
+    max_cells: int | None = None,
+) -> Path:
+    """Follow the descent of a field from ``start`` until a goal cell.
+
+    Parameters
+    ----------
+    field : Field
+        A solved grid (Dirichlet, Neumann, a k-blend, or a
+        :class:`~resistgrid.precision.RobustField`).
+    start : sequence of float
+        A cell index ``(row, col, ...)`` (its centre) or any continuous point
+        in array-index coordinates.
+    robust : {"auto", True, False}, keyword-only
+        ``"auto"``: descend a plain Dirichlet field as it is unless its
+        float64 potential has lost the descent at some goal-connected cell
+        (``phi`` rounded to the high rail); then descend the precision-robust
+        potential of the same problem (:func:`resistgrid.solve_robust`,
+        computed once and cached on the field).  ``True``: always the robust
+        potential.  ``False``: never.
+    substeps : int, keyword-only
+        Points recorded per cell crossed (>= 1); they lie on the exact curve.
+    max_cells : int, optional, keyword-only
+        Cap on the number of cells crossed (default ``4 * grid.size + 16``;
+        an exact descent visits every cell at most once).
+
+    Returns
+    -------
+    Path
+        ``status`` is ``"reached"``, ``"no_path"`` or ``"stalled"``.
+
+    Raises
+    ------
+    GridError
+        If ``start`` lies outside the grid or inside an obstacle, or an
+        option is invalid.
+
+    Notes
+    -----
+    The descent velocity on the face between cells :math:`i` and
+    :math:`j = i + e_a` is :math:`(\\phi_i - \\phi_j)/h_a` (0 on an open
+    edge; the wall rail on the outer faces).  Inside cell :math:`c` with local
+    coordinate :math:`s_a = x_a - c_a \\in [-1/2, 1/2]`, the velocity
+    component :math:`v_a = A_a + B_a s_a` interpolates its two faces
+    linearly, so :math:`s_a(t) = s_a(0) + v_a(0)\\,t\\,(e^{B_a t} - 1)/(B_a t)`
+    and the exit time through the face the particle moves to is
+    :math:`t_a = \\ln(v_a^{\\text{face}}/v_a(0)) / B_a`; the particle leaves
+    through the axis with the smallest :math:`t_a` (Pollock 1988).  Scaling
+    the velocities of one cell does not change its streamline, so each cell
+    is normalised by its largest face value: tiny potential differences
+    (1e-300) are followed as well as large ones.  The descent strictly
+    lowers the potential from cell to cell, so it never revisits a cell; in
+    a harmonic field every free cell with flow has an outflow face, so it can
+    only end at a goal.  A point at rest (a saddle at the cell centre, say)
+    is moved 1e-7 of a cell towards its strongest outflow face.
+
+    In a precision-robust field the same is done with the relative
+    differences :math:`(u_j - u_i)/u_i = \\operatorname{expm1}(\\ln u_j -
+    \\ln u_i)` of :math:`u = (V_{high} - \\phi)/(V_{high} - V_{low})`, which is
+    the same streamline without the rounding of :math:`\\phi` to the rail.
+
+    The start has no path to a goal when the paper's criterion holds there
+    (:math:`\\nabla\\phi = 0` and :math:`\\phi = V_{high}`, Connolly & Grupen
+    1992, conjecture 1) and graph connectivity agrees; the path is then
+    ``"no_path"``.
+
+    References
+    ----------
+    D. W. Pollock, "Semianalytical computation of path lines for
+    finite-difference models", Ground Water 26(6), 1988.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> f = rg.solve(rg.gallery.u_trap(24), method="direct")
+    >>> p = rg.streamline(f, (20, 3))
+    >>> p.status, p.goal
+    ('reached', (21, 12))
+    >>> p.cells[0].tolist(), bool(8.5 < p.length < 10.5)
+    ([20, 3], True)
+    """
+    check_choice("robust", str(robust), ("auto", "True", "False"))
+    if isinstance(substeps, bool) or int(substeps) != substeps or int(substeps) < 1:
+        raise GridError(f"substeps must be a positive integer; got {substeps!r}")
+    grid = field.grid
+    x0, cell = _start_point(start, grid)
+    used = _choose_field(field, robust)
+    fc = descent_faces(used)
+    mc = _check_max_cells(max_cells, grid.size)
+    status, pts, npts, cells, ncells, length, wlength = _trace(
+        x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
+        fc.blocked, mc, int(substeps), True,
+    )
+    return _finish(field, used, fc, status, cells[:ncells].copy(), cell, pts[:npts].copy(),
+                   length, wlength, "streamline")
+
+
+def _current_faces(fld):
+    """Currents leaving each cell through its + and - faces along every axis
+    (the branch currents, or their relative form g (u_j - u_i)/u_i)."""
+    per_field = _FACE_CACHE.setdefault(fld, {})
+    if "currents" in per_field:
+        return per_field["currents"]
+    shape = tuple(fld.phi.shape)
+    nd = len(shape)
+    if _representation(fld) == "log_u":
+        fc = descent_faces(fld)
+        gp = np.zeros((nd,) + shape)
+        gm = np.zeros((nd,) + shape)
+        for a in range(nd):
+            ga = fld.network.g[a]
+            if fld.grid.periodic[a]:
+                gp[a] = ga
+                gm[a] = np.roll(ga, 1, axis=a)
+            else:
+                gp[a][_axis_slice(nd, a, slice(0, -1))] = ga
+                gm[a][_axis_slice(nd, a, slice(1, None))] = ga
+        # out through +: g * (u_j - u_i)/u_i = g * vplus; out through -: -g * vminus
+        out = (gp.reshape(nd, -1) * fc.vplus, -gm.reshape(nd, -1) * fc.vminus)
+    else:
+        sign = 1.0 if fld.network.high >= fld.network.low else -1.0
+        cur = fld.currents
+        ip = np.zeros((nd,) + shape)
+        im = np.zeros((nd,) + shape)
+        for a in range(nd):
+            ia = sign * cur[a]
+            if fld.grid.periodic[a]:
+                ip[a] = ia
+                im[a] = -np.roll(ia, 1, axis=a)
+            else:
+                ip[a][_axis_slice(nd, a, slice(0, -1))] = ia
+                im[a][_axis_slice(nd, a, slice(1, None))] = -ia
+        out = (ip.reshape(nd, -1), im.reshape(nd, -1))
+    out = (np.ascontiguousarray(out[0]), np.ascontiguousarray(out[1]))
+    per_field["currents"] = out
+    return out
+
+
+def current_path(
+    field: Field,
+    start: Sequence[int],
+    *,
+    robust: bool | str = "auto",
+    max_cells: int | None = None,
+) -> Path:
+    """The hardware's discrete read-out: from each node, follow the resistor
+    that carries the largest current out of it.
+
+    Parameters
+    ----------
+    field : Field
+    start : sequence of int
+        The start cell ``(row, col, ...)``.
+    robust : {"auto", True, False}, keyword-only
+        As for :func:`streamline`; with the robust potential the currents are
+        compared in the relative form :math:`g_{ij}(u_j - u_i)/u_i`, which
+        orders the branches of a node exactly as the currents do.
+    max_cells : int, optional, keyword-only
+        Cap on the number of steps (default ``4 * grid.size + 16``).
+
+    Returns
+    -------
+    Path
+        The points are the centres of the visited cells.
+
+    Notes
+    -----
+    The current from node :math:`i` to a neighbour :math:`j` is
+    :math:`I_{ij} = g_{ij}(\\phi_i - \\phi_j)`; the largest one leads to the
+    steepest-descent neighbour (for equal conductances).  Every step lowers
+    the potential strictly, so no cell is visited twice.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> f = rg.solve(rg.gallery.corridor(6), method="direct")
+    >>> p = rg.current_path(f, (1, 6))
+    >>> p.status, p.cells[:, 1].tolist()
+    ('reached', [6, 5, 4, 3, 2, 1])
+    """
+    check_choice("robust", str(robust), ("auto", "True", "False"))
+    grid = field.grid
+    _, cell = _start_point(start, grid)
+    used = _choose_field(field, robust)
+    fc = descent_faces(used)
+    iplus, iminus = _current_faces(used)
+    mc = _check_max_cells(max_cells, grid.size)
+    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    status, cells, n = _follow(flat0, iplus, iminus, fc.shape, fc.strides, fc.periodic,
+                               fc.goal, fc.blocked, mc)
+    cells = cells[:n].copy()
+    pts = np.array(np.unravel_index(cells, grid.shape), dtype=np.float64).T
+    steps = np.diff(pts, axis=0)
+    for a in range(grid.ndim):  # wrapped steps are one cell long
+        if grid.periodic[a]:
+            n_a = grid.shape[a]
+            steps[:, a] = (steps[:, a] + n_a / 2) % n_a - n_a / 2
+    length = float(np.sqrt((steps**2).sum(axis=1)).sum())
+    wlength = float(np.sqrt(((steps * fc.spacing) ** 2).sum(axis=1)).sum())
+    return _finish(field, used, fc, status, cells, cell, pts, length, wlength, "current")
+
+
+def sample_gradient(
+    field: Field,
+    points: npt.ArrayLike,
+    *,
+    robust: bool | str = False,
+) -> np.ndarray:
+    """The face-interpolated gradient of a field at continuous points.
+
+    Parameters
+    ----------
+    field : Field
+    points : array_like, shape (ndim,) or (M, ndim)
+        Continuous array-index coordinates (cell ``(i, j)`` is centred on
+        ``(i, j)``).  Periodic axes wrap; on other axes a point must lie in
+        ``[-1/2, n - 1/2)``.
+    robust : {False, True, "auto"}, keyword-only
+        Whether to use the precision-robust potential (as in
+        :func:`streamline`).  A :class:`~resistgrid.precision.RobustField`
+        is always sampled in its robust form.
+
+    Returns
+    -------
+    ndarray, shape (ndim,) or (M, ndim)
+        For a plain field, :math:`\\nabla\\phi` in V per unit of ``spacing``:
+        the negative of the velocity that :func:`streamline` follows.  For a
+        robust field, :math:`\\nabla\\phi / (V_{high} - \\phi)`, i.e. the
+        gradient of :math:`-\\ln u`: the same direction, with magnitude of
+        order one however close :math:`\\phi` is to the high rail.
+
+    Raises
+    ------
+    GridError
+        If a point lies outside a non-periodic axis or the shape is wrong.
+
+    Notes
+    -----
+    Component :math:`a` inside cell :math:`c` is the linear interpolation
+    between the cell's two faces along axis :math:`a` of the difference
+    quotients :math:`(\\phi_{c+e_a} - \\phi_c)/h_a` and
+    :math:`(\\phi_c - \\phi_{c-e_a})/h_a`, with 0 on open (Neumann) edges: it
+    is continuous in the normal component across every face, and its
+    normal component points out of a Dirichlet obstacle and vanishes on a
+    Neumann one.
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> f = rg.solve(rg.gallery.chain(5), method="direct")   # phi = x / 4
+    >>> rg.paths.sample_gradient(f, [[1.0], [2.3]]).ravel().tolist()
+    [0.25, 0.25]
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    single = pts.ndim == 1
+    pts2 = np.atleast_2d(pts)
+    grid = field.grid
+    if pts2.ndim != 2 or pts2.shape[1] != grid.ndim:
+        raise GridError(f"points must have shape (M, {grid.ndim}); got {pts.shape}")
+    if not np.isfinite(pts2).all():
+        raise GridError("points must be finite; got NaN or inf")
+    cells = np.floor(pts2 + 0.5)
+    for a, n in enumerate(grid.shape):
+        if not grid.periodic[a] and ((cells[:, a] < 0) | (cells[:, a] >= n)).any():
+            bad = pts2[(cells[:, a] < 0) | (cells[:, a] >= n)][0]
+            raise GridError(f"point {tuple(bad.tolist())} lies outside the grid of shape "
+                            f"{grid.shape} along axis {a}")
+    used = _choose_field(field, robust)
+    fc = descent_faces(used)
+    out = np.empty_like(pts2)
+    _sample(np.ascontiguousarray(pts2), fc.vplus, fc.vminus, fc.shape, fc.strides,
+            fc.periodic, fc.spacing, out)
+    if fc.representation == "phi" and used.network.high < used.network.low:
+        return out[0] if single else out  # faces descend towards the (higher) goal rail
+    out = -out
+    return out[0] if single else out
+
+
+def valid_cells(
+    field: Field,
+    cells: npt.ArrayLike | None = None,
+    *,
+    robust: bool | str = False,
+    max_cells: int | None = None,
+) -> np.ndarray:
+    """Whether each cell is *valid*: it has a descent and its streamline
+    reaches a goal (the metric of Wray et al., IROS 2016).
+
+    Parameters
+    ----------
+    field : Field
+    cells : array_like of int, shape (M, ndim), optional
+        Start cells (default: every goal-connected free cell).
+    robust : {False, True, "auto"}, keyword-only
+        Which potential to descend (see :func:`streamline`); the default
+        measures the field exactly as given.
+
+    Returns
+    -------
+    bool ndarray, shape (M,)
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> f = rg.solve(rg.gallery.corridor(60), method="direct")
+    >>> v = rg.paths.valid_cells(f)     # phi rounds to 1.0 beyond ~27 cells
+    >>> bool(v[:20].all()), bool(v.mean() < 0.6)
+    (True, True)
+    >>> float(rg.paths.valid_cells(f, robust=True).mean())
+    1.0
+    """
+    used = _choose_field(field, robust)
+    fc = descent_faces(used)
+    if cells is None:
+        cells = np.argwhere(fc.connected.reshape(tuple(fc.shape)))
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, field.grid.ndim)
+    flat = np.ravel_multi_index(tuple(cells.T), field.grid.shape)
+    ok = ((fc.vplus[:, flat] > 0) | (fc.vminus[:, flat] < 0)).any(axis=0)
+    status, _ = _trace_many(cells.astype(np.float64), fc.vplus, fc.vminus, fc.shape,
+                            fc.strides, fc.periodic, fc.spacing, fc.goal, fc.blocked,
+                            _check_max_cells(max_cells, field.grid.size))
+    return ok & (status == _REACHED)

@@ -1,0 +1,274 @@
+"""A precision-robust potential: the logarithm of the hitting probability.
+
+Far from the goal a Dirichlet potential crowds against the high rail: along a
+1-cell corridor :math:`V_{high} - \\phi` shrinks by a factor 0.268 per cell,
+so after ~27 cells float64 rounds :math:`\\phi` to the rail and the descent
+is lost.  The complementary form :math:`u = (V_{high} - \\phi)/(V_{high} -
+V_{low})` -- the probability that a random walk from the cell reaches a goal
+before an obstacle -- keeps its relative precision much longer but underflows
+below 1e-308.  :func:`solve_robust` computes :math:`\\ln u` without either
+loss, level by level, and returns a :class:`RobustField`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import check_choice
+from .exceptions import GridError
+from .field import Field
+from .grid import GOAL, Grid
+from .network import BCS, WALLS, Network, build_network, pair_indices
+from .paths import goal_connected
+from .solvers._direct import factorize
+
+__all__ = ["RobustField", "solve_robust"]
+
+
+@dataclass(eq=False, repr=False)
+class RobustField(Field):
+    """A field that carries :math:`\\ln u` next to the (rounded) potential.
+
+    Attributes
+    ----------
+    log_u : ndarray of float64
+        :math:`\\ln u`, :math:`u = (V_{high} - \\phi)/(V_{high} - V_{low})`:
+        0 at goals, :math:`-\\infty` at obstacles, sources and cells with no
+        path to a goal, finite (however small :math:`u`) elsewhere.
+    phi : ndarray of float64
+        :math:`V_{high} - (V_{high} - V_{low})\\,u`, rounded to float64 as
+        usual (so it is flat far from the goal; use ``log_u``).
+    levels : int
+        Number of solves the level scheme needed.
+    level_sizes : list of int
+        Unknowns of each level's solve.
+    threshold : float
+        The acceptance threshold of the level scheme.
+
+    Streamlines, the current read-out and gradient sampling of
+    :mod:`resistgrid.paths` use ``log_u`` whenever it is present.
+    """
+
+    log_u: np.ndarray | None = None
+    levels: int = 1
+    level_sizes: list = field(default_factory=list)
+    threshold: float = 1e-200
+
+    @property
+    def log10_u(self) -> np.ndarray:
+        """:math:`\\log_{10} u` (-inf where u = 0)."""
+        return self.log_u / np.log(10.0)
+
+    @property
+    def relative_residual(self) -> float:
+        """Largest Kirchhoff residual at a goal-connected cell relative to the
+        current through that node, evaluated in the log domain.
+
+        At unknown :math:`i`, :math:`r_i = |a_{ii} - \\sum_j g_{ij}
+        e^{\\ln u_j - \\ln u_i} - b_i e^{-\\ln u_i}| / a_{ii}`, with
+        :math:`b_i` the conductance to goal nodes: zero for the exact
+        :math:`u`, of order the float64 epsilon for a faithful one.
+        """
+        return _relative_residual(self.network, self.log_u)
+
+    def __repr__(self) -> str:
+        lu = self.log10_u[np.isfinite(self.log_u)]
+        lo = float(lu.min()) if lu.size else 0.0
+        return (
+            f"RobustField(shape={self.shape}, bc={self.bc!r}, levels={self.levels}, "
+            f"min log10 u={lo:.1f}, floating={int(self.floating.sum())})"
+        )
+
+
+def _goal_conductance(net: Network) -> np.ndarray:
+    """Per cell: the conductance of its edges into goal cells."""
+    n = net.size
+    goal = (net.labels == GOAL).ravel()
+    out = np.zeros(n)
+    for a in range(net.ndim):
+        lo, hi = pair_indices(net.shape, a, net.periodic[a])
+        lo, hi, ga = lo.ravel(), hi.ravel(), net.g[a].ravel()
+        m = (ga > 0) & goal[hi]
+        out += np.bincount(lo[m], weights=ga[m], minlength=n)
+        m = (ga > 0) & goal[lo]
+        out += np.bincount(hi[m], weights=ga[m], minlength=n)
+    return out
+
+
+def _relative_residual(net: Network, log_u: np.ndarray) -> float:
+    A, _ = net.reduced_system()
+    unk = net.unknown.ravel()
+    L = np.asarray(log_u, dtype=np.float64).ravel()[unk]
+    bg = _goal_conductance(net)[unk]
+    live = np.isfinite(L)
+    if not live.any():
+        return 0.0
+    C = A.tocoo()
+    off = C.row != C.col
+    r, c, v = C.row[off], C.col[off], C.data[off]
+    keep = live[r]
+    r, c, v = r[keep], c[keep], v[keep]
+    with np.errstate(invalid="ignore"):
+        ratio = np.where(live[c], np.exp(L[c] - L[r]), 0.0)
+    s = np.bincount(r, weights=-v * ratio, minlength=L.size)
+    diag = A.diagonal()
+    gterm = np.zeros_like(L)
+    near = (bg > 0) & live
+    gterm[near] = bg[near] * np.exp(-L[near])
+    res = np.abs(diag - s - gterm) / diag
+    return float(res[live].max())
+
+
+def _check_threshold(threshold) -> float:
+    msg = f"threshold must be a number in [1e-290, 1e-3]; got {threshold!r}"
+    try:
+        t = float(threshold)
+    except (TypeError, ValueError):
+        raise GridError(msg) from None
+    if not np.isfinite(t) or not 1e-290 <= t <= 1e-3:
+        raise GridError(msg)
+    return t
+
+
+def solve_robust(
+    grid: Grid,
+    *,
+    bc: str = "dirichlet",
+    wall: str = "fixed",
+    high: float = 1.0,
+    low: float = 0.0,
+    threshold: float = 1e-200,
+    network: Network | None = None,
+) -> RobustField:
+    """Solve for :math:`\\ln u`, keeping every digit however small ``u`` gets.
+
+    Parameters
+    ----------
+    grid : Grid
+        The labelled cells; at least one goal.
+    bc : {"dirichlet", "neumann"}, keyword-only
+    wall : {"fixed", "open"}, keyword-only
+    high, low : float, keyword-only
+        Rails; ``u = (high - phi) / (high - low)``.
+    threshold : float, keyword-only
+        Acceptance threshold of the level scheme (see Notes), in
+        ``[1e-290, 1e-3]``.  The result does not depend on it beyond rounding;
+        smaller values need fewer levels.
+    network : Network, optional, keyword-only
+        A network already built from ``grid`` with these options (its LU
+        factorisation, if cached, is reused for the first level).
+
+    Returns
+    -------
+    RobustField
+
+    Raises
+    ------
+    GridError
+        On invalid options or a grid without goals.
+    ProblemTooLargeError
+        If a level's sparse LU factorisation would not fit in memory.
+
+    Notes
+    -----
+    :math:`u` solves the Kirchhoff system :math:`A u = b` of the same
+    network with the goals at 1 V and obstacles, sources and wall at 0 V.
+    :math:`A` is an M-matrix and :math:`b \\ge 0`, so a direct solve adds
+    only non-negative terms and gives every entry of :math:`u` to a small
+    *relative* error, until it underflows.  Level 1 solves the whole system
+    and accepts the goal-connected cells with :math:`u > \\tau` (the
+    threshold).  The rejected cells :math:`R` are the unknowns of level 2:
+    their boundary data are the accepted neighbours,
+    :math:`b_R = -A_{RA} u_A`, rescaled by their largest value :math:`s`
+    (so :math:`\\ln u = \\ln y + \\ln s` for the level's solution :math:`y`).
+    A cell next to an accepted cell has :math:`u` within a factor
+    :math:`\\max_i a_{ii}/g_{ij}` of it, so every level accepts the whole
+    next band, and each level adds about :math:`-\\ln\\tau` to the depth
+    reached; :math:`\\ln u` of a 161x161 maze with 1-cell corridors reaches
+    :math:`10^{-2755}`.  Cells not connected to a goal have
+    :math:`u = 0` (:math:`\\ln u = -\\infty`).
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> g = rg.gallery.corridor(1200)           # u ~ 0.268**n along it (2 - sqrt 3)
+    >>> f = rg.solve_robust(g)
+    >>> f.levels, bool(np.isfinite(f.log_u[1, 1:1201]).all())
+    (4, True)
+    >>> round(float(f.log10_u[1, 1200]), 1)
+    -685.8
+    >>> float(f.phi[1, 1200])                   # the plain potential is flat there
+    1.0
+    """
+    check_choice("bc", bc, BCS)
+    check_choice("wall", wall, WALLS)
+    tau = _check_threshold(threshold)
+    t0 = time.perf_counter()
+    net = network if network is not None else build_network(grid, bc=bc, wall=wall, high=high,
+                                                            low=low)
+    if network is not None and (network.bc != bc or network.shape != grid.shape):
+        raise GridError(f"network was built with bc={network.bc!r} for shape {network.shape}; "
+                        f"got bc={bc!r} and a grid of shape {grid.shape}")
+    unk = net.unknown.ravel()
+    nu = int(unk.sum())
+    log_u = np.full(net.size, -np.inf)
+    log_u[(net.labels == GOAL).ravel()] = 0.0
+    sizes: list[int] = []
+    if nu:
+        A, _ = net.reduced_system()
+        bu = _goal_conductance(net)[unk]
+        conn = goal_connected(net).ravel()[unk]
+        Lr = np.full(nu, -np.inf)
+        lu = net._cache.get("lu")
+        if lu is None:
+            lu = factorize(A, net.ndim)
+            net._cache["lu"] = lu
+        x = lu.solve(bu)
+        sizes.append(nu)
+        acc = conn & (x > tau)
+        Lr[acc] = np.log(x[acc])
+        rest = np.flatnonzero(conn & ~acc)
+        prev_idx, prev_val = np.flatnonzero(acc), x[acc]
+        offset = 0.0
+        Acsr = A.tocsr()
+        while rest.size:
+            rhs = -(Acsr[rest][:, prev_idx] @ prev_val)
+            s = float(rhs.max()) if rhs.size else 0.0
+            if not s > 0 or not np.isfinite(s):  # pragma: no cover - impossible for M-matrices
+                raise GridError("the level scheme found no boundary data for the remaining "
+                                f"{rest.size} goal-connected cells")
+            rhs /= s
+            offset += np.log(s)
+            sub = Acsr[rest][:, rest]
+            y = factorize(sub, net.ndim).solve(rhs)
+            sizes.append(int(rest.size))
+            ok = y > tau
+            if not ok.any():  # pragma: no cover - impossible for M-matrices
+                raise GridError("the level scheme made no progress; try a larger threshold")
+            Lr[rest[ok]] = np.log(y[ok]) + offset
+            prev_idx, prev_val = rest[ok], y[ok]
+            rest = rest[~ok]
+        log_u[unk] = Lr
+    log_u = log_u.reshape(net.shape)
+    with np.errstate(under="ignore"):
+        u = np.exp(log_u)
+    phi = np.where(net.fixed, net.v_fixed, net.high - (net.high - net.low) * u)
+    phi = np.where(net.unknown | net.fixed, phi, net.high)
+    dt = time.perf_counter() - t0
+    return RobustField(
+        phi=phi,
+        grid=grid,
+        network=net,
+        bc=bc,
+        method="robust-direct",
+        iterations=0,
+        residual_history=[],
+        info={"levels": len(sizes), "level_sizes": sizes, "time": dt, "threshold": tau},
+        log_u=log_u,
+        levels=max(len(sizes), 1),
+        level_sizes=sizes,
+        threshold=tau,
+    )
