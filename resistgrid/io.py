@@ -77,8 +77,8 @@ def _fail(path: Path, msg: str, line: int | None = None) -> MapFormatError:
 
 
 def _show(text: str, limit: int = 40) -> str:
-    """A short printable rendering of a piece of a malformed file."""
-    return repr(text if len(text) <= limit else text[:limit] + "...")
+    """A short ASCII rendering of a piece of a malformed file."""
+    return ascii(text if len(text) <= limit else text[:limit] + "...")
 
 
 def _existing_file(path, what: str = "map") -> Path:
@@ -232,7 +232,7 @@ def _read_movingai(path: Path) -> np.ndarray:
         r, c = divmod(int(bad[0]), width)
         raise _fail(
             path,
-            f"column {c + 1}: unknown map character {body[r][c]!r} "
+            f"column {c + 1}: unknown map character {ascii(body[r][c])} "
             f"({bad.size} unknown in all); expected one of {MOVINGAI_PASSABLE!r} "
             f"(passable) or {MOVINGAI_BLOCKED!r} (blocked)",
             first + r,
@@ -693,7 +693,8 @@ def _ros_params(path: Path, doc: dict, lines: dict[str, int]) -> dict:
 def _read_npy(path: Path) -> np.ndarray:
     fmt = np.lib.format
     try:
-        with open(path, "rb") as fh:
+        with open(path, "rb") as fh, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. numpy's note on Python 2 headers
             try:
                 version = fmt.read_magic(fh)
                 if version == (1, 0):

@@ -8,7 +8,6 @@ the figures in ../shared/maps/SOURCES.md.
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 
@@ -574,11 +573,14 @@ def test_bad_arguments_and_paths(tmp_path):
         rg.load_scenarios(tmp_path / "nope.scen")
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root can read any file")
-def test_unreadable_file(tmp_path):
+def test_unreadable_file(tmp_path, monkeypatch):
     f = write(tmp_path / "locked.map", movingai_text(SMALL_ROWS))
-    f.chmod(0)
-    with raises_at(MapFormatError, f, None, "cannot read"):
+
+    def denied(self):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "read_bytes", denied)
+    with raises_at(MapFormatError, f, None, r"cannot read the file \(Permission denied\)"):
         rg.load_map(f)
 
 
