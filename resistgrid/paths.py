@@ -299,152 +299,117 @@ def has_descent(fld: Field, *, representation: str | None = None) -> np.ndarray:
 # numba kernels
 # ---------------------------------------------------------------------------
 @njit(cache=True, nogil=True)
-def _phi1(y):
-    """(exp(y) - 1) / y, continuous at 0."""
-    if abs(y) < 1e-8:
-        return 1.0 + 0.5 * y
-    return math.expm1(y) / y
-
-
-@njit(cache=True, nogil=True)
-def _exit_time(s0, vlo, vhi):
-    """Time for s' = vlo + (vhi - vlo)(s + 1/2) to leave [-1/2, 1/2] from s0,
-    and the direction (+1, -1; 0 and inf if it never leaves)."""
-    b = vhi - vlo
-    v0 = vlo + b * (s0 + 0.5)
-    if v0 > 0.0 and vhi > 0.0:
-        target, direction = 0.5, 1
-    elif v0 < 0.0 and vlo < 0.0:
-        target, direction = -0.5, -1
-    else:
-        return np.inf, 0
-    d = target - s0
-    z = b * d / v0
-    if abs(z) < 1e-10:
-        t = d / v0 * (1.0 - 0.5 * z)
-    else:
-        t = d / v0 * (math.log1p(z) / z)
-    return t, direction
-
-
-@njit(cache=True, nogil=True)
-def _grow(arr, n):
-    out = np.empty((max(2 * arr.shape[0], n),) + arr.shape[1:], arr.dtype)
-    out[: arr.shape[0]] = arr
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _cell_velocities(flat, vplus, vminus, spacing, vlo, vhi):
-    """Fill vlo / vhi (index units, normalised); return the scale (0 = flat)."""
-    nd = vlo.shape[0]
-    scale = 0.0
-    for a in range(nd):
-        h2 = spacing[a] * spacing[a]
-        vlo[a] = vminus[a, flat] / h2
-        vhi[a] = vplus[a, flat] / h2
-        scale = max(scale, abs(vlo[a]), abs(vhi[a]))
-    if scale > 0.0:
-        for a in range(nd):
-            vlo[a] /= scale
-            vhi[a] /= scale
-    return scale
-
-
-@njit(cache=True, nogil=True)
-def _trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, max_cells,
-           substeps, record):
+def _walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+          max_cells, substeps, pts, cells):
     """Exact cell-by-cell integration of the face-interpolated descent field.
 
-    Returns (status, points, n_points, cells, n_cells, length, world_length).
+    The walk state lives in the arguments so that the caller can resume it:
+    ``st = [status, flat, n_points, n_cells, steps, kicks]``, ``c`` / ``s`` the
+    cell and the position in it, ``acc = [length, world_length]``.  Points and
+    cells are written to ``pts`` / ``cells`` (not at all when ``pts`` has one
+    row); status -1 means "buffers full, call again".
     """
     nd = shape.shape[0]
-    c = np.empty(nd, np.int64)
-    s = np.empty(nd)
-    flat = 0
-    for a in range(nd):
-        ci = math.floor(x0[a] + 0.5)
-        if periodic[a]:
-            ci %= shape[a]
-        c[a] = ci
-        s[a] = x0[a] - math.floor(x0[a] + 0.5)
-        flat += ci * strides[a]
-    cap = 256 if record else 1
-    pts = np.empty((cap, nd))
-    cells = np.empty(cap, np.int64)
-    npts = 0
-    ncells = 0
-    if record:
-        for a in range(nd):
-            pts[0, a] = c[a] + s[a]
-        cells[0] = flat
-        npts = 1
-        ncells = 1
-    length = 0.0
-    wlength = 0.0
     vlo = np.empty(nd)
     vhi = np.empty(nd)
     snew = np.empty(nd)
     sprev = np.empty(nd)
-    status = _MAXSTEPS
-    kicks = 0
-    steps = 0
-    while steps <= max_cells:
+    flat = st[1]
+    npts = st[2]
+    ncells = st[3]
+    steps = st[4]
+    kicks = st[5]
+    cap_p = pts.shape[0]
+    cap_c = cells.shape[0]
+    status = -1
+    while True:
+        if steps > max_cells:
+            status = _MAXSTEPS
+            break
+        if cap_p > 1 and (npts + substeps + 2 > cap_p or ncells + 1 > cap_c):
+            status = -1
+            break
         if goal[flat]:
-            # finish at the goal cell's centre
             seg = 0.0
             wseg = 0.0
             for a in range(nd):
                 seg += s[a] * s[a]
                 wseg += (s[a] * spacing[a]) ** 2
                 s[a] = 0.0
-            length += math.sqrt(seg)
-            wlength += math.sqrt(wseg)
-            if record and seg > 0.0:
-                if npts + 1 > pts.shape[0]:
-                    pts = _grow(pts, npts + 1)
+            acc[0] += math.sqrt(seg)
+            acc[1] += math.sqrt(wseg)
+            if seg > 0.0 and cap_p > 1:
                 for a in range(nd):
                     pts[npts, a] = c[a]
                 npts += 1
             status = _REACHED
             break
-        if _cell_velocities(flat, vplus, vminus, spacing, vlo, vhi) == 0.0:
+        scale = 0.0
+        for a in range(nd):
+            h2 = spacing[a] * spacing[a]
+            vlo[a] = vminus[a, flat] / h2
+            vhi[a] = vplus[a, flat] / h2
+            scale = max(scale, abs(vlo[a]), abs(vhi[a]))
+        if scale == 0.0:
             status = _FLAT
             break
         tmin = np.inf
         axis = -1
         direction = 0
         for a in range(nd):
-            t, d = _exit_time(s[a], vlo[a], vhi[a])
+            lo = vlo[a] / scale
+            hi = vhi[a] / scale
+            vlo[a] = lo
+            vhi[a] = hi
+            b = hi - lo
+            v0 = lo + b * (s[a] + 0.5)
+            if v0 > 0.0 and hi > 0.0:
+                d = 0.5 - s[a]
+                dr = 1
+            elif v0 < 0.0 and lo < 0.0:
+                d = -0.5 - s[a]
+                dr = -1
+            else:
+                continue
+            z = b * d / v0
+            if abs(z) < 1e-10:
+                t = d / v0 * (1.0 - 0.5 * z)
+            else:
+                t = d / v0 * (math.log1p(z) / z)
             if t < tmin:
-                tmin, axis, direction = t, a, d
+                tmin = t
+                axis = a
+                direction = dr
         if axis < 0:
-            # at rest on every axis: a stagnation point; leave it towards the
-            # strongest outflow face, or stop if there is none
             best = 0.0
             for a in range(nd):
                 if vhi[a] > best:
-                    best, axis, direction = vhi[a], a, 1
+                    best = vhi[a]
+                    axis = a
+                    direction = 1
                 if -vlo[a] > best:
-                    best, axis, direction = -vlo[a], a, -1
+                    best = -vlo[a]
+                    axis = a
+                    direction = -1
             if axis < 0 or kicks > 4 * nd:
                 status = _TRAPPED
                 break
             s[axis] = min(0.5, max(-0.5, s[axis] + direction * 1e-7))
             kicks += 1
             continue
-        nsub = substeps if record else 1
         for a in range(nd):
             sprev[a] = s[a]
-        for k in range(1, nsub + 1):
-            t = tmin * k / nsub
+        for k in range(1, substeps + 1):
+            t = tmin * k / substeps
             for a in range(nd):
-                if k == nsub and a == axis:
+                if k == substeps and a == axis:
                     snew[a] = 0.5 * direction
-                    continue
-                b = vhi[a] - vlo[a]
-                v0 = vlo[a] + b * (s[a] + 0.5)
-                snew[a] = min(0.5, max(-0.5, s[a] + v0 * t * _phi1(b * t)))
+                else:
+                    b = vhi[a] - vlo[a]
+                    v0 = vlo[a] + b * (s[a] + 0.5)
+                    y = b * t
+                    p1 = 1.0 + 0.5 * y if abs(y) < 1e-8 else math.expm1(y) / y
+                    snew[a] = min(0.5, max(-0.5, s[a] + v0 * t * p1))
             seg = 0.0
             wseg = 0.0
             for a in range(nd):
@@ -452,23 +417,20 @@ def _trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, 
                 seg += dd * dd
                 wseg += (dd * spacing[a]) ** 2
                 sprev[a] = snew[a]
-            length += math.sqrt(seg)
-            wlength += math.sqrt(wseg)
-            if record:
-                if npts + 1 > pts.shape[0]:
-                    pts = _grow(pts, npts + 1)
+            acc[0] += math.sqrt(seg)
+            acc[1] += math.sqrt(wseg)
+            if cap_p > 1:
                 for a in range(nd):
                     pts[npts, a] = c[a] + snew[a]
                 npts += 1
         for a in range(nd):
             s[a] = snew[a]
-        # cross the face
         ci = c[axis] + direction
         if ci < 0 or ci >= shape[axis]:
             if not periodic[axis]:
                 status = _BLOCKED
                 break
-            ci %= shape[axis]
+            ci = ci % shape[axis]
         nflat = flat + (ci - c[axis]) * strides[axis]
         if blocked[nflat]:
             status = _BLOCKED
@@ -479,45 +441,31 @@ def _trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, 
         flat = nflat
         kicks = 0
         steps += 1
-        if record:
-            if wrapped:  # repeat the crossing point on the other side of the wrap
-                if npts + 1 > pts.shape[0]:
-                    pts = _grow(pts, npts + 1)
+        if cap_p > 1:
+            if wrapped:
                 for a in range(nd):
                     pts[npts, a] = c[a] + s[a]
                 npts += 1
-            if ncells + 1 > cells.shape[0]:
-                cells = _grow(cells, ncells + 1)
             cells[ncells] = flat
             ncells += 1
-    return status, pts, npts, cells, ncells, length, wlength
+    st[0] = status
+    st[1] = flat
+    st[2] = npts
+    st[3] = ncells
+    st[4] = steps
+    st[5] = kicks
 
 
 @njit(cache=True, nogil=True)
-def _trace_many(starts, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
-                max_cells):
-    """Status and length of the streamline from each start (no points kept)."""
-    n = starts.shape[0]
-    status = np.empty(n, np.int64)
-    lengths = np.empty(n)
-    for i in range(n):
-        st, _, _, _, _, ln, _ = _trace(starts[i], vplus, vminus, shape, strides, periodic,
-                                       spacing, goal, blocked, max_cells, 1, False)
-        status[i] = st
-        lengths[i] = ln
-    return status, lengths
-
-
-@njit(cache=True, nogil=True)
-def _follow(flat0, iplus, iminus, shape, strides, periodic, goal, blocked, max_cells):
-    """Largest-branch-current walk; returns (status, cells, n_cells)."""
+def _follow(flat0, iplus, iminus, shape, strides, periodic, goal, blocked, max_cells, cells):
+    """Largest-branch-current walk into ``cells`` (length >= max_cells + 2);
+    returns (status, n_cells)."""
     nd = shape.shape[0]
     c = np.empty(nd, np.int64)
     rem = flat0
     for a in range(nd):
         c[a] = rem // strides[a]
         rem -= c[a] * strides[a]
-    cells = np.empty(256, np.int64)
     cells[0] = flat0
     n = 1
     flat = flat0
@@ -552,13 +500,13 @@ def _follow(flat0, iplus, iminus, shape, strides, periodic, goal, blocked, max_c
         if blocked[nflat]:
             status = _BLOCKED
             break
+        if n >= cells.shape[0]:
+            break
         c[axis] = ci
         flat = nflat
-        if n + 1 > cells.shape[0]:
-            cells = _grow(cells, n + 1)
         cells[n] = flat
         n += 1
-    return status, cells, n
+    return status, n
 
 
 @njit(cache=True, nogil=True)
@@ -577,6 +525,39 @@ def _sample(points, vplus, vminus, shape, strides, periodic, spacing, out):
             lo = vminus[a, flat]
             hi = vplus[a, flat]
             out[p, a] = (lo + (hi - lo) * (s + 0.5)) / spacing[a]
+
+
+def _run_walk(fc: _Faces, x0: np.ndarray, max_cells: int, substeps: int, record: bool):
+    """Run the walk kernel from point ``x0``, growing its buffers as needed.
+
+    Returns (status, points, flat cells, length, world length).
+    """
+    nd = int(fc.shape.shape[0])
+    c = np.floor(x0 + 0.5).astype(np.int64)
+    s = np.asarray(x0, dtype=np.float64) - c
+    flat = int(np.dot(c, fc.strides))
+    st = np.array([-1, flat, 1, 1, 0, 0], dtype=np.int64)
+    acc = np.zeros(2)
+    if record:
+        pts = np.empty((1024, nd))
+        cells = np.empty(256, dtype=np.int64)
+        pts[0] = c + s
+        cells[0] = flat
+    else:
+        pts = np.empty((1, nd))
+        cells = np.empty(1, dtype=np.int64)
+    while True:
+        _walk(st, c, s, acc, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic,
+              fc.spacing, fc.goal, fc.blocked, max_cells, substeps, pts, cells)
+        if st[0] != -1:
+            break
+        if st[2] + substeps + 2 > pts.shape[0]:
+            pts = np.concatenate([pts, np.empty_like(pts)])
+        if st[3] + 1 > cells.shape[0]:
+            cells = np.concatenate([cells, np.empty_like(cells)])
+    if record:
+        return int(st[0]), pts[: st[2]].copy(), cells[: st[3]].copy(), acc[0], acc[1]
+    return int(st[0]), None, np.array([flat, st[1]]), acc[0], acc[1]
 
 
 # ---------------------------------------------------------------------------
@@ -887,12 +868,8 @@ def streamline(
     used = _choose_field(field, robust)
     fc = descent_faces(used)
     mc = _check_max_cells(max_cells, grid.size)
-    status, pts, npts, cells, ncells, length, wlength = _trace(
-        x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
-        fc.blocked, mc, int(substeps), True,
-    )
-    return _finish(field, used, fc, status, cells[:ncells].copy(), cell, pts[:npts].copy(),
-                   length, wlength, "streamline")
+    status, pts, cells, length, wlength = _run_walk(fc, x0, mc, int(substeps), True)
+    return _finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
 
 
 def _current_faces(fld):
@@ -986,9 +963,10 @@ def current_path(
     iplus, iminus = _current_faces(used)
     mc = _check_max_cells(max_cells, grid.size)
     flat0 = int(np.ravel_multi_index(cell, grid.shape))
-    status, cells, n = _follow(flat0, iplus, iminus, fc.shape, fc.strides, fc.periodic,
-                               fc.goal, fc.blocked, mc)
-    cells = cells[:n].copy()
+    buf = np.empty(min(mc, grid.size) + 2, dtype=np.int64)
+    status, n = _follow(flat0, iplus, iminus, fc.shape, fc.strides, fc.periodic, fc.goal,
+                        fc.blocked, mc, buf)
+    cells = buf[:n].copy()
     pts = np.array(np.unravel_index(cells, grid.shape), dtype=np.float64).T
     steps = np.diff(pts, axis=0)
     for a in range(grid.ndim):  # wrapped steps are one cell long
@@ -1116,7 +1094,7 @@ def valid_cells(
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, field.grid.ndim)
     flat = np.ravel_multi_index(tuple(cells.T), field.grid.shape)
     ok = ((fc.vplus[:, flat] > 0) | (fc.vminus[:, flat] < 0)).any(axis=0)
-    status, _ = _trace_many(cells.astype(np.float64), fc.vplus, fc.vminus, fc.shape,
-                            fc.strides, fc.periodic, fc.spacing, fc.goal, fc.blocked,
-                            _check_max_cells(max_cells, field.grid.size))
-    return ok & (status == _REACHED)
+    mc = _check_max_cells(max_cells, field.grid.size)
+    reached = np.array([_run_walk(fc, x.astype(np.float64), mc, 1, False)[0] == _REACHED
+                        for x in cells], dtype=bool)
+    return ok & reached
