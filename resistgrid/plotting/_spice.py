@@ -1,0 +1,101 @@
+"""Figures of the circuit-versus-relaxation comparison (resistgrid.spice)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._core import _plt, new_axes, plot_labels
+
+__all__ = ["plot_angle_histogram", "plot_angle_map", "plot_comparison"]
+
+
+def _middle_slice(arrays, ndim: int):
+    """2-D views of n-D arrays: the middle index of every leading axis."""
+    out = list(arrays)
+    while ndim > 2:
+        out = [a[a.shape[0] // 2] for a in out]
+        ndim -= 1
+    return out
+
+
+def _what(report) -> str:
+    return f"{report.method}, K={report.relaxation_iterations}"
+
+
+def plot_angle_map(report, ax=None, *, colorbar: bool = True):
+    """Map of the angle (degrees) between the circuit current and the relaxed
+    descent direction, with obstacles and goals; returns the Axes."""
+    ax = new_axes(ax)
+    angle = np.asarray(report.angle, dtype=float)
+    title = f"circuit current vs relaxed -grad phi ({_what(report)})"
+    if angle.ndim == 1:
+        x = np.arange(angle.size)
+        ax.plot(x, angle, marker="o", ms=3, lw=1)
+        ax.set_xlabel("cell index")
+        ax.set_ylabel("angle error (degrees)")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        return ax
+    shown, labels = _middle_slice((angle, report.labels), angle.ndim)
+    finite = shown[np.isfinite(shown)]
+    vmax = float(np.percentile(finite, 99)) if finite.size else 1.0
+    im = ax.imshow(shown, cmap="viridis", vmin=0.0, vmax=max(vmax, 1e-12), origin="upper",
+                   interpolation="nearest")
+    plot_labels(labels, ax)
+    if colorbar:
+        ax.figure.colorbar(im, ax=ax, label="angle error (degrees; scale to p99)", shrink=0.85)
+    ax.set_xlabel("column (axis 1)")
+    ax.set_ylabel("row (axis 0)")
+    extra = " (middle slice)" if angle.ndim > 2 else ""
+    ax.set_title(title + extra, fontsize=10)
+    return ax
+
+
+def plot_angle_histogram(report, ax=None, *, bins: int = 60):
+    """Histogram of the per-cell angle errors with the median and p95 marked."""
+    ax = new_axes(ax)
+    angle = np.asarray(report.angle, dtype=float)
+    vals = angle[np.isfinite(angle)]
+    if vals.size:
+        top = max(float(vals.max()), 1e-12)
+        ax.hist(vals, bins=np.linspace(0.0, top, bins + 1), color="tab:blue", alpha=0.8)
+        ax.set_yscale("log")
+        for key, style in (("median", "-"), ("p95", "--")):
+            v = report.angle_deg[key]
+            ax.axvline(v, color="k", ls=style, lw=1, label=f"{key} {v:.3g} deg")
+        ax.legend(loc="upper right", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "no cell with a defined angle", ha="center", va="center",
+                transform=ax.transAxes)
+    ax.set_xlabel("angle error (degrees)")
+    ax.set_ylabel("free cells")
+    ax.set_title(
+        f"{report.n_cells} cells; steepest neighbour differs in "
+        f"{100 * report.steepest_mismatch:.1f}%; circuit max |dV| {report.max_abs_dv:.2g} V",
+        fontsize=10,
+    )
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def plot_comparison(report, ax=None):
+    """The angle-error map beside its histogram.
+
+    ``ax``: ``None`` (a new two-panel figure), a pair of Axes, or one Axes
+    (the map only, returned alone).  Returns the Axes drawn.
+    """
+    if ax is not None and not isinstance(ax, (list, tuple, np.ndarray)):
+        return plot_angle_map(report, ax)
+    if ax is None:
+        plt = _plt()
+        fig, ax = plt.subplots(1, 2, figsize=(11.5, 4.8), layout="constrained")
+        fig.suptitle(
+            f"ngspice circuit vs digital relaxation, {'x'.join(map(str, report.shape))} grid, "
+            f"bc={report.bc} ({report.simulator})"
+        )
+    axes = np.asarray(ax, dtype=object).ravel()
+    if axes.size != 2:
+        raise ValueError(f"ax must be one Axes or a pair of Axes; got {axes.size}")
+    plot_angle_map(report, axes[0])
+    plot_angle_histogram(report, axes[1])
+    return axes

@@ -1,0 +1,65 @@
+"""SPICE netlists of resistive grids, and the cross-check against ngspice.
+
+- :func:`write_netlist` writes a grid's resistor network for ``ngspice -b``.
+- :func:`read_netlist` reads resistor / source netlists back into a
+  :class:`NetlistNetwork` that solves itself by nodal analysis.
+- :class:`NgSpice` runs the simulator and reads its binary rawfile.
+- :func:`check` and :func:`compare_circuit` (module ``compare``) set the
+  circuit against resistgrid's direct solve and against a digital
+  relaxation stopped after K sweeps.
+"""
+
+from . import compare
+from ._ngspice import NgSpice, OperatingPoint, RawPlot, read_rawfile
+from ._parser import (
+    NetlistNetwork,
+    NetlistWarning,
+    Source,
+    parse_netlist,
+    parse_value,
+    read_netlist,
+)
+from ._writer import (
+    GROUND,
+    NetlistSummary,
+    cell_nodes,
+    netlist_text,
+    node_name,
+    voltages_to_grid,
+    write_netlist,
+)
+from .compare import (
+    ComparisonReport,
+    angle_between,
+    check,
+    compare_circuit,
+    current_vectors,
+    steepest_neighbour,
+)
+
+__all__ = [
+    "GROUND",
+    "ComparisonReport",
+    "NetlistNetwork",
+    "NetlistSummary",
+    "NetlistWarning",
+    "NgSpice",
+    "OperatingPoint",
+    "RawPlot",
+    "Source",
+    "angle_between",
+    "cell_nodes",
+    "check",
+    "compare",
+    "compare_circuit",
+    "current_vectors",
+    "netlist_text",
+    "node_name",
+    "parse_netlist",
+    "parse_value",
+    "read_netlist",
+    "read_rawfile",
+    "steepest_neighbour",
+    "voltages_to_grid",
+    "write_netlist",
+]
