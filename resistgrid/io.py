@@ -232,7 +232,7 @@ def _read_movingai(path: Path) -> np.ndarray:
         r, c = divmod(int(bad[0]), width)
         raise _fail(
             path,
-            f"column {c + 1}: unknown map character {ascii(body[r][c])} "
+            f"column {c + 1}: unknown map character {body[r][c]!a} "
             f"({bad.size} unknown in all); expected one of {MOVINGAI_PASSABLE!r} "
             f"(passable) or {MOVINGAI_BLOCKED!r} (blocked)",
             first + r,
@@ -491,9 +491,9 @@ def _check_threshold(name: str, value) -> float:
 
 
 def _check_negate(value) -> bool:
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, int) and value in (0, 1):
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
         return bool(value)
     raise GridError(f"negate must be 0, 1, true or false; got {value!r}")
 
@@ -553,9 +553,7 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
             f"{path}: the image header declares more than {2 * Image.MAX_IMAGE_PIXELS} "
             "pixels, too many to read safely"
         ) from None
-    except MapFormatError:
-        raise
-    except GridError:
+    except GridError:  # our own refusals (MapFormatError, ProblemTooLargeError)
         raise
     except (MemoryError, RecursionError) as exc:  # pragma: no cover - extreme input
         raise MapFormatError(f"{path}: not a readable image ({type(exc).__name__})") from None
@@ -630,10 +628,13 @@ def _read_ros_yaml(path: Path) -> tuple[dict, dict[str, int]]:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line = mark.line + 1 if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        problem = getattr(exc, "problem", None) or (str(exc).splitlines() or ["?"])[0]
         raise _fail(path, f"not valid YAML: {problem}", line) from None
     except RecursionError:
         raise _fail(path, "not valid YAML: nested too deeply") from None
+    except Exception as exc:  # a tagged value PyYAML cannot build, e.g. "!!float abc"
+        raise _fail(path, f"not valid YAML: a value cannot be read ({type(exc).__name__}: "
+                    f"{exc})", _bad_yaml_value_line(node)) from None
     if not isinstance(node, yaml.MappingNode) or not isinstance(doc, dict):
         got = "an empty file" if doc is None else f"a {type(doc).__name__}"
         raise _fail(path, "expected a mapping with keys " + ", ".join(_ROS_REQUIRED)
@@ -648,6 +649,25 @@ def _read_ros_yaml(path: Path) -> tuple[dict, dict[str, int]]:
                             line)
             lines[name] = line
     return doc, lines
+
+
+def _bad_yaml_value_line(node) -> int | None:
+    """The line of the first top-level entry whose value PyYAML cannot build."""
+    import yaml
+
+    if not isinstance(node, yaml.MappingNode):
+        return None
+    loader = yaml.SafeLoader("")
+    try:
+        for key_node, value_node in node.value:
+            try:
+                loader.construct_object(key_node, deep=True)
+                loader.construct_object(value_node, deep=True)
+            except Exception:
+                return key_node.start_mark.line + 1
+    finally:
+        loader.dispose()
+    return None
 
 
 def _ros_params(path: Path, doc: dict, lines: dict[str, int]) -> dict:
@@ -719,9 +739,7 @@ def _read_npy(path: Path) -> np.ndarray:
             arr = np.load(fh, allow_pickle=False)
     except OSError as exc:
         raise _fail(path, f"cannot read the file ({exc})") from None
-    except MapFormatError:
-        raise
-    except GridError:
+    except GridError:  # our own refusals (MapFormatError, ProblemTooLargeError)
         raise
     except Exception as exc:
         raise _fail(path, f"not a readable .npy array ({exc})") from None

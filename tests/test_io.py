@@ -451,7 +451,12 @@ def test_yaml_numbers_written_as_strings_are_accepted(tmp_path):
     (b"", 1, "got an empty file"),
     (b"just a string\n", 1, "got a str"),
     (b"image: m.pgm\n\x00\x01\x02", None, "not valid YAML"),
-    (b"a: &x [*x]\n", None, ""),
+    (b"a: &x [*x]\n", None, "missing required keys"),
+    (b"image: m.pgm\nresolution: !!float abc\n", 2, "not valid YAML: a value cannot be read"),
+    (b"a: 1\nb: !!timestamp 2001-13-45\n", 2, "not valid YAML: a value cannot be read"),
+    (b"a: !!python/object:os.system x\n", 1, "not valid YAML"),
+    (b"image: a\n---\nimage: b\n", 2, "not valid YAML: but found another document"),
+    (b"[" * 3000, None, "not valid YAML"),
 ])
 def test_malformed_yaml_files(tmp_path, data, line, fragment):
     f = write(tmp_path / "m.yaml", data)
