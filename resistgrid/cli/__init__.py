@@ -53,13 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``resistgrid`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-
     def show(message, category, *_args, **_kwargs):
         print(f"resistgrid: warning: {message}", file=sys.stderr)
 
     try:
+        # inside the try, so that Ctrl-C while the subcommands load exits cleanly too
+        args = build_parser().parse_args(argv)
         with warnings.catch_warnings():
             warnings.simplefilter("always", ResistGridWarning)
             warnings.showwarning = show
