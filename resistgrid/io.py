@@ -243,7 +243,7 @@ def _read_movingai(path: Path) -> np.ndarray:
 # ---------------------------------------------------------------------------
 # MovingAI .scen
 # ---------------------------------------------------------------------------
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Scenario:
     """One query of a MovingAI scenario file.
 
@@ -818,11 +818,14 @@ def load_map(
     format : {"movingai", "ros", "image", "npy"}, optional, keyword-only
         Force a format instead of detecting it.
     mode : {"trinary", "scale", "raw"}, optional, keyword-only
+        How pixels are read (see Notes).
     negate : bool, optional, keyword-only
+        Whether white, not black, means occupied.
     occupied_thresh, free_thresh : float in [0, 1], optional, keyword-only
-        map_server's pixel parameters for images: given with a yaml they
-        override its values; for a bare image they default to trinary,
-        no negation, 0.65 and 0.196 (map_server's defaults).
+        Occupancy above which a pixel is occupied and below which it is free.
+        These four are map_server's pixel parameters: given with a yaml they
+        override its values; for a bare image they default to map_server's
+        defaults (trinary, no negation, 0.65 and 0.196).
     resolution : float, optional, keyword-only
         Metres per cell, for formats that do not carry one (or to override
         the yaml's).
