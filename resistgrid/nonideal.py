@@ -305,6 +305,10 @@ def nonideal_network(
         if len(factors) != grid.ndim:
             raise GridError(f"factors must have one array per axis ({grid.ndim}); "
                             f"got {len(factors)}")
+        for a, fa in enumerate(factors):
+            if np.shape(fa) != grid.pair_shape(a):
+                raise GridError(f"factors[{a}] must have the pair shape {grid.pair_shape(a)}; "
+                                f"got {np.shape(fa)}")
         g = tuple(ga * np.asarray(fa, dtype=np.float64) for ga, fa in zip(g, factors))
     net = build_network(grid, bc=bc, wall=wall, high=high, low=low, conductances=g,
                         warn_flat=False)
@@ -488,7 +492,7 @@ def steepest_neighbour(
     -------
     ndarray of int64, the grid's shape
         Flat index of the chosen neighbour, or the cell's own index where no
-        neighbour compares lower (a stall).
+        neighbour compares lower (a stall) and at obstacles and sources.
 
     Notes
     -----
@@ -505,7 +509,7 @@ def steepest_neighbour(
     >>> import numpy as np, resistgrid as rg
     >>> grid = rg.gallery.chain(4)
     >>> rg.nonideal.steepest_neighbour(np.array([0.0, 0.3, 0.6, 1.0]), grid).tolist()
-    [0, 0, 1, 2]
+    [0, 0, 1, 3]
     """
     v = np.asarray(values, dtype=np.float64)
     if v.shape != grid.shape:
@@ -526,7 +530,7 @@ def steepest_neighbour(
             better = ok & (gain > best)
             best = np.where(better, gain, best)
             choice = np.where(better, _shift(idx, a, step, grid.periodic[a], -1), choice)
-    return choice
+    return np.where(passable, choice, idx)
 
 
 @dataclass(eq=False)
