@@ -68,7 +68,10 @@ class Grid:
         ``n_a`` if the axis is periodic, the last pair wrapping to cell 0).
         Wall edges take the scalar ``conductance_scale``.
     resolution, origin : optional, keyword-only
-        Metres per cell and world position of cell ``(0, 0, ...)`` for maps.
+        Map metadata: metres per cell, and the world pose ``(x, y, yaw)`` of
+        the lower-left corner of the map (ROS map_server's convention).
+        :func:`resistgrid.io.cell_to_world` and
+        :func:`resistgrid.io.world_to_cell` convert with them.
 
     Notes
     -----
@@ -275,22 +278,6 @@ class Grid:
     def from_free_mask(cls, free: npt.ArrayLike, **kwargs) -> Grid:
         """Build a Grid whose obstacles are the cells where ``free`` is False."""
         return cls.from_masks(~np.asarray(free, dtype=bool), **kwargs)
-
-    # -- coordinates ---------------------------------------------------------
-    def cell_to_world(self, cell: Sequence[float]) -> np.ndarray:
-        """Centre of array-index ``cell`` in world units (row, col, ... order)."""
-        cell = np.asarray(cell, dtype=float)
-        h = np.asarray(self.spacing)
-        o = np.zeros(self.ndim) if self.origin is None else np.asarray(self.origin, float)
-        return o + (cell + 0.5) * h
-
-    def world_to_cell(self, point: Sequence[float]) -> tuple[int, ...]:
-        """Array index of the cell containing world ``point``."""
-        p = np.asarray(point, dtype=float)
-        h = np.asarray(self.spacing)
-        o = np.zeros(self.ndim) if self.origin is None else np.asarray(self.origin, float)
-        idx = np.floor((p - o) / h).astype(int)
-        return normalise_cell("point", idx, self.shape)
 
     def __repr__(self) -> str:
         c = self.counts()

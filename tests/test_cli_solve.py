@@ -93,3 +93,17 @@ def test_console_script_help():
                          capture_output=True, text=True, check=True)
     for word in ("--bc", "--method", "--tol", "--out", "--plot", "INPUT"):
         assert word in res.stdout
+
+
+def test_goal_errors_use_command_line_coordinates(tmp_path, capsys):
+    labels = rg.gallery.room(6).labels.copy()
+    labels[1, 4] = rg.OBSTACLE  # row 1, column 4 -> X,Y = 4,1
+    src = tmp_path / "room.npy"
+    np.save(src, labels)
+    out = str(tmp_path / "phi.npy")
+    assert main(["solve", str(src), "--goal", "4,1", "--out", out]) == 2
+    assert "--goal 4,1 lies inside an obstacle" in capsys.readouterr().err
+    assert main(["solve", str(src), "--goal", "6,0", "--out", out]) == 2
+    assert "--goal 6,0 lies outside the map (6x6 cells, X by Y)" in capsys.readouterr().err
+    assert main(["solve", str(src), "--goal", "4,2", "--out", out]) == 0
+    assert np.load(out)[2, 4] == 0.0

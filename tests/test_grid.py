@@ -115,14 +115,6 @@ def test_per_edge_conductance_arrays():
         rg.Grid(np.zeros(shape), conductance=0.0)
 
 
-def test_world_cell_round_trip():
-    g = rg.Grid(np.zeros((4, 5)), spacing=(0.5, 0.25), origin=(1.0, 2.0))
-    for cell in [(0, 0), (3, 4), (2, 1)]:
-        assert g.world_to_cell(g.cell_to_world(cell)) == cell
-    with pytest.raises(GridError, match="outside"):
-        g.world_to_cell((-5.0, 0.0))
-
-
 def test_counts_and_repr():
     g = rg.gallery.room(8)
     assert g.counts() == {"free": 63, "obstacle": 0, "goal": 1, "source": 0}

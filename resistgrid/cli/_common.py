@@ -6,10 +6,19 @@ import argparse
 import json
 import sys
 
+from ..exceptions import GridError
 from ..grid import Grid
 from ..io import load_map
 
-__all__ = ["add_solver_options", "load_grid", "parse_xy", "print_json"]
+__all__ = [
+    "add_map_options",
+    "add_solver_options",
+    "format_xy",
+    "load_grid",
+    "parse_xy",
+    "place_cells",
+    "print_json",
+]
 
 
 def load_grid(path: str, **kwargs) -> Grid:
@@ -36,6 +45,30 @@ def parse_xy(text: str, *, name: str = "cell") -> tuple[int, ...]:
     return tuple(reversed(vals))
 
 
+def format_xy(cell) -> str:
+    """Array index ``(row, col, ...)`` -> the command line's ``"X,Y"``."""
+    return ",".join(str(int(v)) for v in reversed(tuple(cell)))
+
+
+def place_cells(grid: Grid, cells, *, label: int, flag: str) -> Grid:
+    """Label command-line cells, refusing any outside the map or in an obstacle
+    with the coordinates as the user typed them (X,Y)."""
+    from ..grid import GOAL, OBSTACLE, SOURCE
+
+    labels = grid.labels.copy()
+    for cell in cells:
+        xy = format_xy(cell)
+        if len(cell) != grid.ndim:
+            raise GridError(f"{flag} {xy} must have {grid.ndim} coordinates for this map")
+        if any(not 0 <= c < n for c, n in zip(cell, grid.shape)):
+            size = "x".join(str(n) for n in reversed(grid.shape))
+            raise GridError(f"{flag} {xy} lies outside the map ({size} cells, X by Y)")
+        if labels[cell] == OBSTACLE and label in (GOAL, SOURCE):
+            raise GridError(f"{flag} {xy} lies inside an obstacle")
+        labels[cell] = label
+    return grid.replace(labels=labels)
+
+
 def add_solver_options(p: argparse.ArgumentParser) -> None:
     from ..solvers import METHODS
 
@@ -48,6 +81,11 @@ def add_solver_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tol", type=float, default=1e-10,
                    help="relative residual of iterative solvers (default: 1e-10)")
     p.add_argument("--maxiter", type=int, default=None, help="iteration cap of iterative solvers")
+
+
+def add_map_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--unknown", choices=("obstacle", "free"), default="obstacle",
+                   help="how unknown cells of a ROS map are treated (default: obstacle)")
 
 
 def print_json(obj) -> None:

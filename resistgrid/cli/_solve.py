@@ -6,7 +6,8 @@ import time
 
 from .. import solve
 from .._atomic import save_npy
-from ._common import add_solver_options, load_grid, parse_xy
+from ..grid import GOAL
+from ._common import add_map_options, add_solver_options, load_grid, parse_xy, place_cells
 
 __all__ = ["register"]
 
@@ -26,15 +27,16 @@ def register(sub) -> None:
                    type=lambda s: parse_xy(s, name="--goal"),
                    help="add a goal cell (column,row); repeatable")
     add_solver_options(p)
+    add_map_options(p)
     p.add_argument("--out", required=True, metavar="PHI.npy", help="where to write the potential")
     p.add_argument("--plot", metavar="PNG", help="also draw the potential into this PNG file")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    grid = load_grid(args.input)
+    grid = load_grid(args.input, unknown=args.unknown)
     if args.goal:
-        grid = grid.with_goals(args.goal)
+        grid = place_cells(grid, args.goal, label=GOAL, flag="--goal")
     t0 = time.perf_counter()
     field = solve(grid, bc=args.bc, method=args.method, tol=args.tol, maxiter=args.maxiter,
                   wall=args.wall)
