@@ -323,7 +323,7 @@ def _walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal,
     cap_c = cells.shape[0]
     status = -1
     while True:
-        if steps > max_cells:
+        if steps >= max_cells and not goal[flat]:
             status = _MAXSTEPS
             break
         if cap_p > 1 and (npts + substeps + 2 > cap_p or ncells + 1 > cap_c):
@@ -470,9 +470,11 @@ def _follow(flat0, iplus, iminus, shape, strides, periodic, goal, blocked, max_c
     n = 1
     flat = flat0
     status = _MAXSTEPS
-    for _ in range(max_cells + 1):
+    while True:
         if goal[flat]:
             status = _REACHED
+            break
+        if n > max_cells:
             break
         best = 0.0
         axis = -1
@@ -695,12 +697,51 @@ def _start_connected(fc: _Faces, labels: np.ndarray, flat: int) -> bool:
     return False
 
 
-def _flat_is_no_path(fld, fc: _Faces, flat: int) -> bool:
-    """The paper's criterion at the start (grad phi = 0 and phi at the high
-    rail), cross-checked with the graph: True only when both say 'no path'."""
-    at_rail = float(np.asarray(fld.phi).ravel()[flat]) == fld.high
-    zero_grad = not (np.any(fc.vplus[:, flat] != 0) or np.any(fc.vminus[:, flat] != 0))
-    return at_rail and zero_grad and not _start_connected(fc, fld.grid.labels.ravel(), flat)
+#: Relative tolerance of the paper's no-path criterion (phi at the rail, zero gradient).
+NO_PATH_RTOL = 1e-9
+
+
+def _papers_criterion(fld, fc: _Faces, flat: int) -> bool:
+    """grad phi = 0 and phi = the high rail at a cell, to ``NO_PATH_RTOL`` of
+    the rail difference (a region tied only to the high rail solves to the
+    rail up to rounding)."""
+    span = abs(fld.network.high - fld.network.low) or 1.0
+    tol = NO_PATH_RTOL * span
+    if _representation(fld) == "log_u":
+        return not np.isfinite(fld.log_u.ravel()[flat])
+    at_rail = abs(float(np.asarray(fld.phi).ravel()[flat]) - fld.high) <= tol
+    grad = max(np.abs(fc.vplus[:, flat]).max(), np.abs(fc.vminus[:, flat]).max())
+    return bool(at_rail and grad <= tol)
+
+
+def _no_path(fld, used, fc: _Faces, start_cell, flat: int, x0, method) -> Path | None:
+    """The no-path decision at the start: the paper's criterion AND the graph.
+
+    Returns the ``"no_path"`` Path when both agree, None when the start is
+    connected to a goal, and raises nothing: when the graph says 'no path'
+    but the field is not flat there, the walk goes ahead and its result is
+    reported as it is (it cannot reach a goal).
+    """
+    if _start_connected(fc, fld.grid.labels.ravel(), flat):
+        return None
+    if not _papers_criterion(used, fc, flat):
+        return None
+    res = fld.grid.resolution
+    return Path(
+        points=np.asarray(x0, dtype=np.float64).reshape(1, -1),
+        cells=np.asarray(start_cell, dtype=np.int64).reshape(1, -1),
+        status="no_path",
+        length=0.0,
+        length_world=0.0,
+        length_m=None if res is None else 0.0,
+        start=start_cell,
+        goal=None,
+        method=method,
+        representation=fc.representation,
+        message=(f"no goal is reachable from {start_cell}: the potential there is at the high "
+                 "rail with zero gradient and no chain of free cells joins it to a goal"),
+        field=used,
+    )
 
 
 def _needs_robust(fld) -> bool:
@@ -744,19 +785,21 @@ def _finish(fld, used, fc, status, cells_flat, start_cell, points, length, wleng
             method) -> Path:
     shape = tuple(int(v) for v in fc.shape)
     cells = np.array(np.unravel_index(cells_flat, shape)).T.astype(np.int64)
-    last = int(cells_flat[-1])
     if status == _REACHED:
         st, goal, msg = "reached", tuple(int(v) for v in cells[-1]), ""
-    elif status == _FLAT and _flat_is_no_path(used, fc, last) and len(cells_flat) == 1:
-        st, goal = "no_path", None
-        msg = (f"no goal is reachable from {start_cell}: the potential there is at the high "
-               "rail with zero gradient and the cell is not connected to any goal")
     else:
         st, goal = "stalled", None
         where = tuple(int(v) for v in cells[-1])
         msg = f"stopped at cell {where}: {_REASONS.get(status, 'unknown')}"
         if _start_connected(fc, fld.grid.labels.ravel(), int(cells_flat[0])):
             msg += " although the start is connected to a goal"
+            if status == _FLAT and used.bc != "dirichlet":
+                msg += ("; a Neumann circuit carries no current into dead ends or regions "
+                        "with no high node: hold the start at the high rail "
+                        "(plan(..., start_as_source=True))")
+        else:
+            msg += ("; no chain of free cells joins the start to a goal, but the field is "
+                    "not flat at the high rail there")
     res = fld.grid.resolution
     return Path(
         points=points,
@@ -868,6 +911,10 @@ def streamline(
     used = _choose_field(field, robust)
     fc = descent_faces(used)
     mc = _check_max_cells(max_cells, grid.size)
+    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    none = _no_path(field, used, fc, cell, flat0, x0, "streamline")
+    if none is not None:
+        return none
     status, pts, cells, length, wlength = _run_walk(fc, x0, mc, int(substeps), True)
     return _finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
 
@@ -963,6 +1010,9 @@ def current_path(
     iplus, iminus = _current_faces(used)
     mc = _check_max_cells(max_cells, grid.size)
     flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    none = _no_path(field, used, fc, cell, flat0, np.asarray(cell, dtype=float), "current")
+    if none is not None:
+        return none
     buf = np.empty(min(mc, grid.size) + 2, dtype=np.int64)
     status, n = _follow(flat0, iplus, iminus, fc.shape, fc.strides, fc.periodic, fc.goal,
                         fc.blocked, mc, buf)

@@ -1,0 +1,395 @@
+"""Streamlines, the current read-out and gradient sampling, against analytic
+fields, a slow reference walk and the discrete geometry of the grid."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import resistgrid as rg
+from resistgrid.paths import goal_connected, has_descent, sample_gradient, valid_cells
+
+
+def _strip(n_rows=5, n_cols=10, *, spacing=1.0):
+    """Periodic along axis 0, goal column 0, source column n-1: phi = j/(n-1)."""
+    lab = np.zeros((n_rows, n_cols), dtype=np.int8)
+    lab[:, 0] = rg.GOAL
+    lab[:, -1] = rg.SOURCE
+    return rg.Grid(lab, periodic=(True, False), spacing=spacing)
+
+
+def _neighbours(a, b, grid):
+    """Whether cells a and b differ by one step along one axis (with wrap)."""
+    d = np.abs(np.asarray(a) - np.asarray(b))
+    for ax, n in enumerate(grid.shape):
+        if grid.periodic[ax]:
+            d[ax] = min(d[ax], n - d[ax])
+    return d.sum() == 1
+
+
+def _check_geometry(path, grid):
+    """Every visited cell is free (or the start/goal), consecutive cells are
+    neighbours and every point lies in the closed box of a visited cell."""
+    lab = grid.labels
+    cells = path.cells
+    for c in cells[1:]:
+        assert lab[tuple(c)] in (rg.FREE, rg.GOAL), f"entered {tuple(c)} label {lab[tuple(c)]}"
+    for a, b in itertools.pairwise(cells):
+        assert _neighbours(a, b, grid)
+    pts = path.points
+    boxes = np.asarray(cells, dtype=float)
+    for p in pts:
+        d = np.abs(p[None, :] - boxes)
+        for ax, n in enumerate(grid.shape):
+            if grid.periodic[ax]:
+                d[:, ax] = np.minimum(d[:, ax], n - d[:, ax])
+        assert (d.max(axis=1) <= 0.5 + 1e-9).any(), f"point {p} outside the visited cells"
+
+
+# --- analytic fields ---------------------------------------------------------------------
+def test_chain_streamline_and_current_path_are_exact():
+    f = rg.solve(rg.gallery.chain(9), method="direct")  # goal at 0, source at 8
+    p = rg.streamline(f, (6,))
+    assert p.status == "reached" and p.goal == (0,)
+    assert p.length == pytest.approx(6.0, abs=1e-12)
+    assert p.cells.ravel().tolist() == [6, 5, 4, 3, 2, 1, 0]
+    q = rg.current_path(f, (6,))
+    assert q.cells.ravel().tolist() == [6, 5, 4, 3, 2, 1, 0]
+    assert q.length == 6.0
+
+
+@pytest.mark.parametrize("spacing", [1.0, (1.0, 0.5), (2.0, 0.25)])
+def test_sample_gradient_of_a_linear_field(spacing):
+    grid = _strip(spacing=spacing)
+    f = rg.solve(grid, method="direct")
+    h = grid.spacing[1]
+    np.testing.assert_allclose(f.phi[2], np.arange(10) / 9, atol=1e-12)
+    pts = np.array([[0.0, 1.0], [2.3, 4.49], [4.4, 7.51], [-0.3, 3.0], [5.2, 8.0]])
+    gr = sample_gradient(f, pts)  # periodic rows wrap: -0.3 and 5.2 are fine
+    np.testing.assert_allclose(gr[:, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(gr[:, 1], 1.0 / (9 * h), rtol=1e-10)
+    np.testing.assert_allclose(sample_gradient(f, pts[1]), gr[1])
+
+
+def test_sample_gradient_is_the_node_gradient_at_cell_centres_of_a_smooth_field():
+    f = rg.solve(rg.gallery.room(20), method="direct")
+    cells = np.argwhere(f.grid.free)[::7]
+    cells = cells[(cells > 1).all(axis=1) & (cells < 18).all(axis=1)]
+    # at a centre the interpolation averages the two faces: the central difference
+    np.testing.assert_allclose(sample_gradient(f, cells.astype(float)),
+                               f.gradient[:, cells[:, 0], cells[:, 1]].T, rtol=1e-12, atol=1e-15)
+
+
+def test_normal_component_at_walls_dirichlet_repels_neumann_vanishes():
+    g = rg.gallery.corridor(30, width=1)
+    fd = rg.solve(g, method="direct")
+    fn = rg.solve(g.with_sources([(1, 30)]), bc="neumann", method="direct")
+    pts = np.array([[1.0 + s, 15.0] for s in (-0.5, -0.45, 0.0, 0.45, 0.4999)])
+    gd = sample_gradient(fd, pts)
+    gn = sample_gradient(fn, pts)
+    # Neumann: the normal component is exactly zero anywhere in a 1-cell corridor
+    assert np.all(gn[:, 0] == 0.0)
+    assert np.all(gn[:, 1] > 0)
+    # Dirichlet: grad phi points into the wall (phi rises towards it), the descent away
+    assert gd[0, 0] < 0 < gd[-1, 0]
+    assert abs(gd[2, 0]) < 1e-15  # symmetric at the centre line
+
+
+def test_streamline_in_one_cell_corridor_stays_on_the_centre_line():
+    f = rg.solve(rg.gallery.corridor(20), method="direct")
+    p = rg.streamline(f, (1, 20))
+    assert p.status == "reached"
+    np.testing.assert_array_equal(p.points[:, 0], 1.0)
+    assert p.length == pytest.approx(19.0, abs=1e-9)
+
+
+def test_periodic_axis_wraps_the_short_way_round():
+    lab = np.zeros(12, dtype=np.int8)
+    lab[0] = rg.GOAL
+    lab[6] = rg.SOURCE
+    f = rg.solve(rg.Grid(lab, periodic=True), method="direct")
+    p = rg.streamline(f, (10,))
+    assert p.status == "reached" and p.goal == (0,)
+    assert p.cells.ravel().tolist() == [10, 11, 0]
+    assert p.length == pytest.approx(2.0, abs=1e-12)
+    assert p.points[:, 0].min() >= -0.5 and p.points[:, 0].max() <= 11.5
+    q = rg.current_path(f, (10,))
+    assert q.cells.ravel().tolist() == [10, 11, 0] and q.length == 2.0
+
+
+def test_streamline_and_current_path_in_3d():
+    lab = np.zeros((7, 8, 9), dtype=np.int8)
+    lab[3, 2:6, 2:7] = rg.OBSTACLE
+    lab[5, 4, 4] = rg.GOAL
+    grid = rg.Grid(lab, periodic=(False, False, True))
+    f = rg.solve(grid, method="direct")
+    for c in np.argwhere(grid.free)[::11]:
+        p = rg.streamline(f, tuple(c))
+        assert p.status == "reached" and p.goal == (5, 4, 4)
+        _check_geometry(p, grid)
+        q = rg.current_path(f, tuple(c))
+        assert q.status == "reached"
+
+
+# --- geometry and correctness ------------------------------------------------------------
+@pytest.mark.parametrize("k", [None, 0.0, 0.5, 1.0])
+def test_paths_never_enter_obstacles_and_reach_from_every_cell_u_trap(k):
+    grid = rg.gallery.u_trap(24)
+    if k is None:
+        f = rg.solve(grid, method="direct")
+    else:
+        f = rg.solve(grid, k=k, method="direct")  # the open wall is the Neumann high node
+    conn = goal_connected(f.network)
+    for c in np.argwhere(conn)[::5]:
+        p = rg.streamline(f, tuple(c))
+        assert p.status == "reached", (tuple(c), p.message)
+        assert grid.labels[p.goal] == rg.GOAL
+        _check_geometry(p, grid)
+
+
+@st.composite
+def _random_grids(draw):
+    rows = draw(st.integers(3, 9))
+    cols = draw(st.integers(3, 9))
+    seed = draw(st.integers(0, 2**16))
+    rng = np.random.default_rng(seed)
+    lab = np.where(rng.random((rows, cols)) < 0.3, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    free = np.argwhere(lab == rg.FREE)
+    if free.size == 0:
+        lab[0, 0] = rg.FREE
+        free = np.argwhere(lab == rg.FREE)
+    ngoal = draw(st.integers(1, 3))
+    for idx in rng.choice(len(free), size=min(ngoal, len(free)), replace=False):
+        lab[tuple(free[idx])] = rg.GOAL
+    per = (draw(st.booleans()), draw(st.booleans()))
+    return rg.Grid(lab, periodic=per)
+
+
+@settings(max_examples=40)
+@given(grid=_random_grids(), bc=st.sampled_from(["dirichlet", "neumann", "blend"]))
+def test_random_grids_reach_or_report_no_path(grid, bc):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        if bc == "blend":
+            f = rg.solve(grid, k=0.5, method="direct")
+        else:
+            f = rg.solve(grid, bc=bc, method="direct")
+    conn = goal_connected(f.network if bc == "dirichlet" else
+                          getattr(f, "neumann", f).network)
+    for c in np.argwhere(grid.free):
+        c = tuple(int(v) for v in c)
+        p = rg.streamline(f, c)
+        q = rg.current_path(f, c)
+        if not conn[c]:
+            assert p.status == q.status == "no_path"
+            assert p.goal is None and len(p.points) == 1
+            continue
+        for path in (p, q):
+            _check_geometry(path, grid)
+            if path.status == "reached":
+                assert grid.labels[path.goal] == rg.GOAL
+                assert tuple(path.cells[-1]) == path.goal
+            else:  # a Neumann circuit carries no current into a dead end
+                assert bc == "neumann" and path.status == "stalled"
+                assert "flat" in path.message and "start_as_source" in path.message
+        if bc == "dirichlet":
+            assert p.status == q.status == "reached"
+
+
+def test_several_goals_end_at_the_one_reached():
+    g = rg.gallery.corridor(30).with_goals([(1, 30)])  # goals at both ends
+    f = rg.solve(g, method="direct")
+    assert rg.streamline(f, (1, 27)).goal == (1, 30)
+    assert rg.streamline(f, (1, 4)).goal == (1, 1)
+    assert rg.current_path(f, (1, 27)).goal == (1, 30)
+
+
+def test_start_in_a_goal_is_reached_at_once():
+    f = rg.solve(rg.gallery.room(8), method="direct")
+    p = rg.streamline(f, (2, 2))
+    assert p.status == "reached" and p.length == 0.0 and p.goal == (2, 2)
+    p = rg.streamline(f, (2.3, 1.8))
+    assert p.status == "reached" and p.length == pytest.approx(np.hypot(0.3, 0.2))
+
+
+def test_continuous_start_point():
+    f = rg.solve(rg.gallery.u_trap(24), method="direct")
+    p = rg.streamline(f, (20.3, 3.2))
+    assert p.status == "reached"
+    np.testing.assert_allclose(p.points[0], [20.3, 3.2])
+    assert tuple(p.cells[0]) == (20, 3)
+
+
+def test_no_path_by_the_papers_criterion_and_the_graph():
+    lab = np.zeros((9, 9), dtype=np.int8)
+    lab[2:7, 2] = lab[2:7, 6] = rg.OBSTACLE
+    lab[2, 2:7] = lab[6, 2:7] = rg.OBSTACLE  # a closed box around (3..5, 3..5)
+    lab[0, 0] = rg.GOAL
+    grid = rg.Grid(lab)
+    for bc in ("dirichlet", "neumann"):
+        f = rg.solve(grid, bc=bc, method="direct")
+        assert f.phi[4, 4] == pytest.approx(f.high, abs=1e-14)  # the rail, up to rounding
+        assert not goal_connected(f.network)[4, 4]
+        p = rg.streamline(f, (4, 4))
+        assert p.status == "no_path" and p.goal is None
+        assert "(4, 4)" in p.message
+        assert rg.current_path(f, (4, 4)).status == "no_path"
+        assert rg.streamline(f, (8, 8)).status == "reached"
+
+
+def test_a_corrupted_field_stalls_and_never_claims_the_goal():
+    f = rg.solve(rg.gallery.room(12), method="direct")
+    phi = f.phi.copy()
+    phi[8, 8] = phi[8, 8] - 0.2  # a local minimum that Kirchhoff's law forbids
+    bad = rg.Field(phi=phi, grid=f.grid, network=f.network, bc="dirichlet", method="direct")
+    p = rg.streamline(bad, (10, 10), robust=False)
+    assert p.status == "stalled" and p.goal is None
+    assert tuple(p.cells[-1]) == (8, 8) and "local minimum" in p.message
+    q = rg.current_path(bad, (10, 10), robust=False)
+    assert q.status == "stalled" and tuple(q.cells[-1]) == (8, 8)
+
+
+def test_flat_dirichlet_field_falls_back_to_the_robust_potential():
+    f = rg.solve(rg.gallery.corridor(80), method="direct")
+    assert f.phi[1, 80] == 1.0  # rounded to the rail
+    assert has_descent(f)[1, 2:20].all() and not has_descent(f)[1, 60:].all()
+    p = rg.streamline(f, (1, 80), robust=False)
+    assert p.status == "stalled" and "connected to a goal" in p.message
+    p = rg.streamline(f, (1, 80))
+    assert p.status == "reached" and p.representation == "log_u"
+    assert p.length == pytest.approx(79.0)
+    q = rg.current_path(f, (1, 80))
+    assert q.status == "reached" and q.representation == "log_u"
+    assert not valid_cells(f)[-1] and valid_cells(f, robust=True).all()
+
+
+def test_phi_and_log_u_give_the_same_streamline_where_phi_is_precise():
+    grid = rg.gallery.u_trap(24)
+    f = rg.solve(grid, method="direct")
+    r = rg.solve_robust(grid)
+    for c in [(20, 3), (2, 2), (10, 12), (12, 20)]:
+        p = rg.streamline(f, c, robust=False)
+        q = rg.streamline(r, c)
+        assert p.representation == "phi" and q.representation == "log_u"
+        np.testing.assert_array_equal(p.cells, q.cells)
+        np.testing.assert_allclose(p.points, q.points, atol=1e-8)
+        np.testing.assert_array_equal(rg.current_path(f, c, robust=False).cells,
+                                      rg.current_path(r, c).cells)
+
+
+def _reference_current_walk(f, start):
+    """Slow reference: step to the neighbour with the largest outgoing current."""
+    g, phi, lab = f.network.g, f.phi, f.grid.labels
+    cur = tuple(start)
+    out = [cur]
+    while lab[cur] != rg.GOAL:
+        best, nxt = 0.0, None
+        for a in range(phi.ndim):
+            for d in (-1, 1):
+                nb = list(cur)
+                nb[a] += d
+                if not 0 <= nb[a] < phi.shape[a]:
+                    continue
+                nb = tuple(nb)
+                pair = list(cur)
+                pair[a] = min(cur[a], nb[a])
+                i = g[a][tuple(pair)] * (phi[cur] - phi[nb])
+                if i > best:
+                    best, nxt = i, nb
+        assert nxt is not None
+        cur = nxt
+        out.append(cur)
+    return out
+
+
+def test_current_path_follows_the_largest_branch_current():
+    lab = np.zeros((12, 14), dtype=np.int8)
+    lab[3:9, 6] = rg.OBSTACLE
+    lab[6, 2] = rg.GOAL
+    rng = np.random.default_rng(5)
+    cond = [rng.uniform(0.5, 2.0, (11, 14)), rng.uniform(0.5, 2.0, (12, 13))]
+    grid = rg.Grid(lab, conductance=cond)
+    f = rg.solve(grid, method="direct")
+    for c in [(0, 13), (11, 10), (6, 9), (2, 7)]:
+        ref = _reference_current_walk(f, c)
+        got = [tuple(int(v) for v in x) for x in rg.current_path(f, c, robust=False).cells]
+        assert got == ref
+
+
+def test_lengths_in_world_units_and_metres():
+    lab = np.zeros((6, 12), dtype=np.int8)
+    lab[2, 0] = rg.GOAL
+    f = rg.solve(rg.Grid(lab, spacing=(1.0, 0.5), resolution=0.05), method="direct")
+    p = rg.current_path(f, (2, 9))
+    assert p.length == 9.0 and p.length_world == pytest.approx(4.5)
+    assert p.length_m == pytest.approx(0.45)
+    q = rg.streamline(f, (2, 9))
+    assert q.length_m == pytest.approx(0.05 * q.length)
+    assert rg.streamline(rg.solve(rg.gallery.room(6), method="direct"), (5, 5)).length_m is None
+
+
+def test_load_map_path_lengths_use_the_map_resolution(tmp_path):
+    img = np.full((6, 10), 254, dtype=np.uint8)
+    pgm = tmp_path / "m.pgm"
+    pgm.write_bytes(b"P5\n10 6\n255\n" + img.tobytes())
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n"
+                                     "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    grid = rg.load_map(tmp_path / "m.yaml").with_goals([(3, 1)])
+    p = rg.current_path(rg.solve(grid, method="direct"), (3, 8))
+    assert p.status == "reached" and p.length_m == pytest.approx(0.7)
+
+
+# --- bad input -----------------------------------------------------------------------------
+@pytest.mark.parametrize("start, match", [
+    ((30, 3), r"\(30, 3\).*outside"),
+    ((-1, 3), r"outside"),
+    ((6, 6), r"\(6, 6\) lies inside an obstacle"),
+    ((1, 2, 3), r"2 finite coordinates"),
+    ((np.nan, 2), r"finite"),
+    ("ab", r"start must"),
+])
+def test_bad_starts_are_refused_with_the_coordinates(start, match):
+    f = rg.solve(rg.gallery.u_trap(24), method="direct")
+    with pytest.raises(rg.GridError, match=match):
+        rg.streamline(f, start)
+    if start != (1, 2, 3) and start != "ab":
+        with pytest.raises(rg.GridError, match=match):
+            rg.current_path(f, start)
+
+
+def test_bad_options_are_refused():
+    f = rg.solve(rg.gallery.room(6), method="direct")
+    with pytest.raises(rg.GridError, match="substeps"):
+        rg.streamline(f, (1, 1), substeps=0)
+    with pytest.raises(rg.GridError, match="max_cells"):
+        rg.streamline(f, (1, 1), max_cells=-3)
+    with pytest.raises(rg.GridError, match="robust"):
+        rg.streamline(f, (1, 1), robust="maybe")
+    with pytest.raises(rg.GridError, match=r"outside the grid .* axis 1"):
+        sample_gradient(f, [[1.0, 6.2]])
+    with pytest.raises(rg.GridError, match=r"shape \(M, 2\)"):
+        sample_gradient(f, [[1.0, 2.0, 3.0]])
+
+
+def test_max_cells_stops_a_long_descent_as_stalled():
+    f = rg.solve(rg.gallery.corridor(40), method="direct")
+    p = rg.streamline(f, (1, 20), max_cells=5)
+    assert p.status == "stalled" and "step limit" in p.message and len(p.cells) == 6
+
+
+# --- plots -------------------------------------------------------------------------------
+def test_path_plot_writes_a_png(tmp_path):
+    from resistgrid.plotting import save_figure
+
+    f = rg.solve(rg.gallery.u_trap(32), method="direct")
+    p = rg.streamline(f, (28, 4))
+    ax = p.plot()
+    assert "reached" in ax.get_title()
+    save_figure(ax, tmp_path / "p.png")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
