@@ -70,6 +70,44 @@ def _block3d() -> Grid:
     return Grid(labels)
 
 
+#: Problem A's configuration space at 24 x 24 (theta1 down, theta2 across, both periodic),
+#: as ``resistgrid.arm.problem_a().cspace(24)`` gave it when this example was made; frozen
+#: here so that the golden netlist stays put. ``.`` free, ``#`` obstacle, ``G`` goal,
+#: ``S`` source (the virtual obstacles at the arm's singularities sin(theta2) = 0).
+_PROBLEM_A_CSPACE_24 = (
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S....##.....",
+    "S...........S..####.....",
+    "S...........#######.....",
+    "S........#########G.....",
+    "S.......#########.......",
+    "S.....########..........",
+    "S.....####..S...........",
+    "S....###....S...........",
+    "S....##.....S...........",
+    "S.....G.....S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+    "S...........S...........",
+)
+
+
+def _problem_a_cspace() -> Grid:
+    code = {".": 0, "#": OBSTACLE, "G": GOAL, "S": SOURCE}
+    labels = np.array([[code[c] for c in row] for row in _PROBLEM_A_CSPACE_24], dtype=np.int8)
+    return Grid(labels, periodic=True, spacing=2 * np.pi / 24)
+
+
 def _tolerance_conductances() -> tuple[np.ndarray, ...]:
     """Per-edge conductances of a 6x6 grid with a uniform +-5 % spread (seeded)."""
     rng = np.random.default_rng(2024)
@@ -97,6 +135,8 @@ EXAMPLES: tuple[Example, ...] = (
     Example("room6_tolerance.cir", "6x6 grid, resistors +-5 % (seeded), goal and source "
             "in opposite corners, wall open", _tolerance_room,
             {"wall": "open", "conductances": "tolerance"}, probe="n2_3"),
+    Example("problem_a_cspace24.cir", "Problem A c-space of the two-link arm, 24x24 torus",
+            _problem_a_cspace, {}, probe="n11_18"),
 )
 
 
