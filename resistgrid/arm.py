@@ -34,7 +34,9 @@ __all__ = [
     "point_rect_distance",
     "problem_a",
     "problem_b",
+    "problem_chair",
     "segment_rect_closest",
+    "segment_hits_rect_scalar",
     "segment_rect_distance",
     "segments_hit_rects",
     "wrap_angle",
@@ -166,6 +168,36 @@ def segments_hit_rects(p0: npt.ArrayLike, p1: npt.ArrayLike, rects: npt.ArrayLik
         t_leave = np.where(par, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
         tmin = np.maximum(tmin, t_enter)
         tmax = np.minimum(tmax, t_leave)
+    return tmin <= tmax
+
+
+def segment_hits_rect_scalar(x0: float, y0: float, x1: float, y1: float,
+                             rect: Sequence[float]) -> bool:
+    """:func:`segments_hit_rects` for one segment and one rectangle, in plain floats.
+
+    The same Liang-Barsky test without array overhead, for control loops that
+    test one configuration at a time.
+
+    >>> from resistgrid.arm import segment_hits_rect_scalar
+    >>> segment_hits_rect_scalar(0.0, 0.0, 2.0, 2.0, (1.0, 1.5, 3.0, 3.0))
+    True
+    """
+    tmin, tmax = 0.0, 1.0
+    for p, d, lo, hi in ((x0, x1 - x0, rect[0], rect[2]), (y0, y1 - y0, rect[1], rect[3])):
+        if d == 0.0:
+            if p < lo or p > hi:
+                return False
+            continue
+        ta = (lo - p) / d
+        tb = (hi - p) / d
+        if ta > tb:
+            ta, tb = tb, ta
+        if ta > tmin:
+            tmin = ta
+        if tb < tmax:
+            tmax = tb
+        if tmin > tmax:
+            return False
     return tmin <= tmax
 
 
@@ -648,35 +680,42 @@ def problem_a(*, two_goals: bool = False) -> ArmProblem:
     """Problem A: a box beside a unit two-link arm, a smaller goal just above it.
 
     Both links are 1 m, the base at the origin.  The obstacle
-    ``(0.7, -0.5, 1.3, 0.35)`` stands to the right of the base and the goal
-    ``(0.75, 0.5, 1.15, 0.8)`` sits just above it, so an arm that starts
-    below the box has to swing round it.  The unexpected obstacle of the
-    control runs, a post ``(-0.35, -1.5, -0.15, -1.0)`` below-left of the
-    base, stands in the way of the streamline from :attr:`control_start`.
-    With ``two_goals=True`` a second goal ``(-1.4, 0.6, -1.0, 1.0)`` is added
-    on the left (the paper's several-goal figures).
+    ``(1.2, -0.9, 1.7, 0.3)`` stands to the right of the base, within reach
+    of link 2 only, and the goal ``(1.15, 0.45, 1.55, 0.8)`` sits just above
+    it.  In c-space the box is a slanted blob with the goal cells on its rim,
+    so streamlines from most starts have to pass the obstacle closely: the
+    Dirichlet field keeps them clear of it, the Neumann field lets them graze.
+    The unexpected obstacle of the control runs, a post
+    ``(-1.05, 0.85, -0.75, 1.15)`` up and to the left of the base, stands in
+    the way of the tip on the streamline from
+    :attr:`ArmProblem.control_start` ``(-2.2, 0.6)``.  With ``two_goals=True`` a second goal
+    ``(-1.45, 0.55, -1.05, 0.95)`` is added on the left (the paper's
+    several-goal figures).
 
     The virtual obstacles at the singularities are on (``singular_sources``),
-    which splits the torus into the elbow-up half ``0 < theta2 < pi`` and the
-    elbow-down half; both reach the goal.
+    which splits the torus into the half ``0 < theta2 < pi`` and the half
+    ``-pi < theta2 < 0``; both halves reach the goal.
+
+    At resolutions below about 96 cells per joint the upper goal region is
+    pinched into a pocket that touches only obstacles, and a Neumann solve
+    warns that it is flat (:class:`~resistgrid.exceptions.FlatFieldWarning`).
 
     >>> from resistgrid.arm import problem_a
     >>> p = problem_a()
     >>> p.name, len(p.obstacles), len(p.goals), len(p.starts) > 0
     ('A', 1, 1, True)
     """
-    goals = [(0.75, 0.5, 1.15, 0.8)]
-    starts = [(-1.9, 0.9), (-2.6, -0.9), (2.3, -1.3), (-0.9, -2.2)]
+    goals = [(1.15, 0.45, 1.55, 0.8)]
+    starts = [(-2.5, 1.5), (2.4, 1.9), (-1.2, -1.4), (2.6, -1.0), (-0.5, -2.6), (-2.0, 0.5)]
     if two_goals:
-        goals.append((-1.4, 0.6, -1.0, 1.0))
-        starts = [(-1.9, 0.9), (2.6, 0.6), (-0.4, -1.6)]
+        goals.append((-1.45, 0.55, -1.05, 0.95))
     return ArmProblem(
         name="A" if not two_goals else "A (two goals)",
         arm=TwoLinkArm(1.0, 1.0),
-        obstacles=((0.7, -0.5, 1.3, 0.35),),
+        obstacles=((1.2, -0.9, 1.7, 0.3),),
         goals=tuple(goals),
         starts=tuple(starts),
-        unexpected=((-0.35, -1.5, -0.15, -1.0),),
+        unexpected=((-1.05, 0.85, -0.75, 1.15),),
         control_start=(-2.2, 0.6),
         description="a box beside the arm, a smaller goal just above it",
     )
@@ -708,4 +747,33 @@ def problem_b() -> ArmProblem:
         unexpected=(),
         control_start=None,
         description="two goals, two obstacles; configurations isolated from both goals",
+    )
+
+
+def problem_chair() -> ArmProblem:
+    """The paper's "Problem 2": a chair-like obstacle and a goal on its seat.
+
+    The chair faces the arm: back ``(1.3, -1.2, 1.4, 0.0)``, seat
+    ``(0.7, -0.7, 1.4, -0.6)``, front leg ``(0.7, -1.2, 0.8, -0.7)``; the goal
+    ``(0.85, -0.55, 1.2, -0.35)`` lies on the seat.  From
+    :attr:`ArmProblem.control_start` ``(1.9, 0.6)`` (the arm up and to the
+    left) the streamline swings the arm down round the left and in over the
+    seat.  The unexpected box ``(-0.95, -1.4, -0.55, -0.95)`` below-left of
+    the base is met by link 2, not by the end effector: the link slides over
+    its top (the paper's figure 18).
+
+    >>> from resistgrid.arm import problem_chair
+    >>> p = problem_chair()
+    >>> len(p.obstacles), p.control_start
+    (3, (1.9, 0.6))
+    """
+    return ArmProblem(
+        name="chair",
+        arm=TwoLinkArm(1.0, 1.0),
+        obstacles=((1.3, -1.2, 1.4, 0.0), (0.7, -0.7, 1.4, -0.6), (0.7, -1.2, 0.8, -0.7)),
+        goals=((0.85, -0.55, 1.2, -0.35),),
+        starts=((1.9, 0.6), (-2.6, 1.2), (2.6, -1.5)),
+        unexpected=((-0.95, -1.4, -0.55, -0.95),),
+        control_start=(1.9, 0.6),
+        description="a chair-like obstacle, the goal on its seat",
     )

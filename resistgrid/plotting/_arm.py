@@ -1,0 +1,406 @@
+"""Figures of the two-link arm: the workspace on the left, the c-space on the right.
+
+The layout follows Connolly & Grupen (1992): light grey obstacles, black
+goals; tip paths in the workspace, the matching configuration-space
+trajectories on the torus.  matplotlib is imported inside the functions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..grid import FREE, GOAL, OBSTACLE, SOURCE
+
+__all__ = [
+    "arm_axes",
+    "draw_arm",
+    "draw_cspace",
+    "draw_workspace",
+    "plot_arm_paths",
+    "plot_contact",
+    "plot_map_update",
+    "plot_trajectory",
+]
+
+_OBSTACLE = (0.78, 0.78, 0.78)
+_UNEXPECTED = (0.85, 0.45, 0.25)
+_GOAL = (0.0, 0.0, 0.0)
+_SOURCE = (0.55, 0.1, 0.1)
+_PATH_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf",
+                 "#8c564b", "#e377c2")
+
+
+def arm_axes(axes=None, *, figsize=(11.5, 5.2)):
+    """Two Axes, workspace (left) and c-space (right), of a new figure unless given."""
+    if axes is not None:
+        axes = np.asarray(axes, dtype=object).ravel()
+        if axes.size != 2:
+            from ..exceptions import GridError
+
+            raise GridError(f"axes must be a pair (workspace, c-space); got {axes.size} Axes")
+        return axes
+    from ._core import _plt
+
+    plt = _plt()
+    _, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained",
+                             gridspec_kw={"width_ratios": [1, 1.08]})
+    return np.asarray(axes, dtype=object)
+
+
+def _pi_ticks(ax, which="both"):
+    ticks = np.array([-np.pi, -np.pi / 2, 0.0, np.pi / 2, np.pi])
+    names = [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"]
+    if which in ("x", "both"):
+        ax.set_xticks(ticks, names)
+    if which in ("y", "both"):
+        ax.set_yticks(ticks, names)
+
+
+def _rects(ax, rects, *, colour, label=None, hatch=None, zorder=2, edge=None):
+    from matplotlib.patches import Rectangle
+
+    rects = np.asarray(rects, dtype=float).reshape(-1, 4)
+    for i, (x0, y0, x1, y1) in enumerate(rects):
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor=colour,
+                               edgecolor=edge or colour, hatch=hatch, lw=1.0,
+                               zorder=zorder, label=label if i == 0 else None))
+
+
+def draw_arm(ax, arm, q, *, colour="0.15", alpha=1.0, lw=2.5, joints=True, zorder=5,
+             label=None):
+    """Draw the arm at configuration ``q`` on a workspace Axes."""
+    b, e, t = arm.links(np.asarray(q, dtype=float))
+    xs = [b[0], e[0], t[0]]
+    ys = [b[1], e[1], t[1]]
+    ax.plot(xs, ys, "-", color=colour, lw=lw, alpha=alpha, zorder=zorder,
+            solid_capstyle="round", label=label)
+    if joints:
+        ax.plot(xs[:2], ys[:2], "o", color=colour, ms=4, alpha=alpha, zorder=zorder + 1)
+
+
+def draw_workspace(ax, arm, *, obstacles=(), goals=(), unexpected=(), legend=True,
+                   title="workspace"):
+    """Obstacles, goals, the reach circle and the base on a workspace Axes."""
+    r = arm.reach
+    bx, by = arm.base
+    th = np.linspace(0, 2 * np.pi, 361)
+    ax.plot(bx + r * np.cos(th), by + r * np.sin(th), ":", color="0.55", lw=0.9,
+            label="reach")
+    _rects(ax, obstacles, colour=_OBSTACLE, label="obstacle", edge="0.5")
+    if len(unexpected):
+        _rects(ax, unexpected, colour=_UNEXPECTED, label="unexpected obstacle",
+               hatch="///", edge="0.3")
+    _rects(ax, goals, colour=_GOAL, label="goal")
+    ax.plot([bx], [by], "s", color="0.1", ms=6, zorder=6)
+    pad = 0.15 * r
+    ax.set_xlim(bx - r - pad, bx + r + pad)
+    ax.set_ylim(by - r - pad, by + r + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.25)
+
+
+def draw_cspace(ax, grid, *, field=None, potential=False, contours=False, colorbar=True,
+                title="configuration space", highlight=None, highlight_label=None):
+    """The c-space labels (theta1 across, theta2 up), optionally the potential.
+
+    ``potential=True`` fills free cells with ``phi`` and adds a colour bar;
+    ``contours=True`` draws equipotential lines.  ``highlight`` is a boolean
+    mask of cells to tint (e.g. a region with no path).
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    labels = np.asarray(grid.labels)
+    ext = (-np.pi, np.pi, -np.pi, np.pi)
+    handles = []
+    if potential and field is not None:
+        phi = np.where(labels == FREE, field.phi, np.nan)
+        im = ax.imshow(phi.T, origin="lower", extent=ext, cmap="viridis",
+                       interpolation="nearest", aspect="auto")
+        if colorbar:
+            ax.figure.colorbar(im, ax=ax, label=r"potential $\phi$ (V)", shrink=0.85)
+    if highlight is not None:
+        hl = np.where(np.asarray(highlight, bool), 1.0, np.nan)
+        ax.imshow(hl.T, origin="lower", extent=ext, interpolation="nearest", aspect="auto",
+                  cmap=ListedColormap([(1.0, 0.85, 0.55)]), vmin=0, vmax=1)
+        handles.append(Patch(color=(1.0, 0.85, 0.55), label=highlight_label or "highlight"))
+    over = np.full(labels.shape, np.nan)
+    over[labels == OBSTACLE] = 0
+    over[labels == SOURCE] = 1
+    over[labels == GOAL] = 2
+    cmap = ListedColormap([_OBSTACLE, _SOURCE, _GOAL])
+    ax.imshow(over.T, origin="lower", extent=ext, cmap=cmap, vmin=0, vmax=2,
+              interpolation="nearest", aspect="auto")
+    if contours and field is not None:
+        th = -np.pi + (np.arange(labels.shape[0]) + 0.5) * 2 * np.pi / labels.shape[0]
+        th2 = -np.pi + (np.arange(labels.shape[1]) + 0.5) * 2 * np.pi / labels.shape[1]
+        phi = np.where(labels == FREE, field.phi, np.nan)
+        levels = np.linspace(np.nanmin(phi), np.nanmax(phi), 14)[1:-1]
+        if np.isfinite(levels).all() and np.ptp(levels) > 0:
+            ax.contour(th, th2, phi.T, levels=levels, colors="#4a90c2", linewidths=0.6,
+                       alpha=0.8)
+            from matplotlib.lines import Line2D
+
+            handles.append(Line2D([], [], color="#4a90c2", lw=0.8, label="equipotential"))
+    counts = np.bincount(labels.ravel(), minlength=4)
+    handles.append(Patch(color=_OBSTACLE, label="c-space obstacle"))
+    if counts[SOURCE]:
+        handles.append(Patch(color=_SOURCE, label=r"virtual obstacle ($\sin\theta_2=0$)"))
+    handles.append(Patch(color=_GOAL, label="goal"))
+    ax.set_xlim(-np.pi, np.pi)
+    ax.set_ylim(-np.pi, np.pi)
+    _pi_ticks(ax)
+    ax.set_xlabel(r"$\theta_1$ (rad)")
+    ax.set_ylabel(r"$\theta_2$ (rad)")
+    ax.set_title(title)
+    return handles
+
+
+def _break_wraps(q):
+    """A configuration path with NaN rows where it wraps across +-pi."""
+    q = np.asarray(q, dtype=float).reshape(-1, 2)
+    if len(q) < 2:
+        return q
+    jump = (np.abs(np.diff(q, axis=0)) > np.pi).any(axis=1)
+    if not jump.any():
+        return q
+    idx = np.flatnonzero(jump) + 1
+    return np.insert(q, idx, np.nan, axis=0)
+
+
+def _to_angles(points, grid):
+    from ..arm import index_to_angles
+
+    return index_to_angles(points, grid.shape)
+
+
+def plot_arm_paths(arm, grid, *, obstacles=(), goals=(), unexpected=(), paths=(),
+                   labels=None, starts=None, field=None, potential=False, contours=False,
+                   highlight=None, highlight_label=None, poses=(), title=None,
+                   annotation=None, axes=None, legend=True):
+    """Workspace and c-space with configuration paths (radians) and their tip paths.
+
+    Parameters
+    ----------
+    arm : TwoLinkArm
+    grid : Grid
+        The c-space grid (from :meth:`TwoLinkArm.cspace`).
+    obstacles, goals, unexpected : rectangles
+    paths : sequence of ``(T, 2)`` arrays of configurations (radians)
+    labels : sequence of str, optional
+        Legend text of each path.
+    starts : sequence of configurations, optional
+        Marked "S" in both panes (default: the first point of each path).
+    poses : sequence of configurations
+        Arm configurations drawn faintly in the workspace.
+    annotation : str, optional
+        A boxed note in the c-space pane (e.g. "no path").
+
+    Returns
+    -------
+    ndarray of two Axes
+    """
+    ax_w, ax_c = arm_axes(axes)
+    draw_workspace(ax_w, arm, obstacles=obstacles, goals=goals, unexpected=unexpected)
+    handles = draw_cspace(ax_c, grid, field=field, potential=potential, contours=contours,
+                          highlight=highlight, highlight_label=highlight_label)
+    paths = [np.asarray(p, dtype=float).reshape(-1, 2) for p in paths]
+    if starts is None:
+        starts = [p[0] for p in paths if len(p)]
+    for q in poses:
+        draw_arm(ax_w, arm, q, colour="0.35", alpha=0.25, lw=1.6, joints=False, zorder=3)
+    from matplotlib.lines import Line2D
+
+    for i, p in enumerate(paths):
+        if not len(p):
+            continue
+        col = _PATH_COLOURS[i % len(_PATH_COLOURS)]
+        lab = labels[i] if labels is not None else f"path {i + 1}"
+        tip = arm.tip(p)
+        ax_w.plot(tip[:, 0], tip[:, 1], "-", color=col, lw=1.6, zorder=7, label=lab)
+        ax_w.plot(*tip[-1], "o", color=col, ms=4, zorder=8)
+        qb = _break_wraps(p)
+        ax_c.plot(qb[:, 0], qb[:, 1], "-", color=col, lw=1.6, zorder=7)
+        ax_c.plot(*p[-1], "o", color=col, ms=4, zorder=8)
+        handles.append(Line2D([], [], color=col, lw=1.6, label=lab))
+    for q in starts:
+        q = np.asarray(q, dtype=float)
+        draw_arm(ax_w, arm, q, colour="0.1", lw=2.2)
+        tip = arm.tip(q)
+        ax_w.annotate("S", tip, xytext=(5, 5), textcoords="offset points", fontsize=12,
+                      fontweight="bold", zorder=9)
+        ax_c.plot(*q, "o", mfc="white", mec="k", ms=7, zorder=9)
+        ax_c.annotate("S", q, xytext=(5, 5), textcoords="offset points", fontsize=12,
+                      fontweight="bold", zorder=9)
+    if annotation:
+        ax_c.text(0.03, 0.97, annotation, transform=ax_c.transAxes, va="top", ha="left",
+                  fontsize=10, zorder=10,
+                  bbox=dict(boxstyle="round", facecolor="white", edgecolor="0.4", alpha=0.92))
+    if legend:
+        ax_w.legend(loc="lower left", fontsize=8, framealpha=0.9)
+        ax_c.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.9)
+    if title:
+        ax_w.figure.suptitle(title, fontsize=13)
+    return np.array([ax_w, ax_c], dtype=object)
+
+
+def plot_trajectory(traj, axes=None, *, title=None, every=None, field=None):
+    """A control run: arm poses along the way, contacts marked, both spaces."""
+    q = np.asarray(traj.q)
+    n = len(q)
+    if every is None:
+        every = max(1, n // 25)
+    poses = q[::every]
+    status = traj.status
+    note = f"status: {status}\n{len(traj.contacts)} contact steps, t = {traj.t[-1]:.1f} s"
+    axes = plot_arm_paths(traj.arm, traj.grid, obstacles=traj.obstacles, goals=(),
+                          unexpected=traj.unexpected, paths=[q],
+                          labels=[f"tip path ({status})"], starts=[q[0]], poses=poses,
+                          field=field, contours=field is not None, title=title,
+                          annotation=note, axes=axes, legend=False)
+    ax_w, ax_c = axes
+    goals = getattr(traj, "goals", ())
+    if len(goals):
+        _rects(ax_w, goals, colour=_GOAL, label="goal")
+    if traj.contacts:
+        pts = np.array([c.point for c in traj.contacts])
+        qs = np.array([c.q for c in traj.contacts])
+        ax_w.plot(pts[:, 0], pts[:, 1], "x", color="#d62728", ms=5, mew=1.2, zorder=9,
+                  label="contact point")
+        ax_c.plot(qs[:, 0], qs[:, 1], "x", color="#d62728", ms=5, mew=1.2, zorder=9)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    ax_w.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    h = [Patch(color=_OBSTACLE, label="c-space obstacle (mapped)"),
+         Patch(color=_GOAL, label="goal"),
+         Line2D([], [], color=_PATH_COLOURS[0], lw=1.6, label="configuration"),
+         Line2D([], [], ls="", marker="x", color="#d62728", label="contact")]
+    if np.any(traj.grid.labels == SOURCE):
+        h.insert(1, Patch(color=_SOURCE, label=r"virtual obstacle ($\sin\theta_2=0$)"))
+    if field is not None:
+        h.append(Line2D([], [], color="#4a90c2", lw=0.8, label="equipotential"))
+    ax_c.legend(handles=h, loc="lower right", fontsize=8, framealpha=0.9)
+    return axes
+
+
+def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None):
+    """The forces and velocities at one contact (the paper's figure 14).
+
+    Left: the arm touching the obstacle, the contact point, the normal force
+    and its friction part.  Right: joint space, the streamline command
+    ``v_psi``, the sensed torque ``f`` and its projection ``v_phi`` onto the
+    equipotential (the line orthogonal to ``grad phi``).
+    """
+    from ._core import _plt
+
+    if axes is None:
+        plt = _plt()
+        _, axes = plt.subplots(1, 2, figsize=(11, 5), layout="constrained")
+    ax_w, ax_j = axes
+    if arm is not None:
+        draw_arm(ax_w, arm, event.q, colour="0.2")
+        if obstacle is not None:
+            _rects(ax_w, [obstacle], colour=_UNEXPECTED, hatch="///", edge="0.3",
+                   label="obstacle")
+        p = np.asarray(event.point)
+        f = np.asarray(event.force)
+        fn = np.asarray(event.normal) * float(np.dot(f, event.normal))
+        ff = f - fn
+        s = 0.45 / max(np.linalg.norm(f), 1e-12)
+        for vec, col, lab in ((f, "#d62728", "f (sensed)"), (fn, "#1f77b4", r"$f_n$"),
+                              (ff, "#2ca02c", r"$f_f$ (friction)")):
+            if np.linalg.norm(vec) > 1e-12:
+                ax_w.annotate("", p + s * vec, p, arrowprops=dict(arrowstyle="->", color=col,
+                                                                  lw=2))
+                ax_w.plot([], [], color=col, lw=2, label=lab)
+        ax_w.plot(*p, "o", color="k", ms=5, label="contact point")
+        bx, by = arm.base
+        lo = np.minimum.reduce([np.array([bx, by]), arm.elbow(event.q), arm.tip(event.q), p])
+        hi = np.maximum.reduce([np.array([bx, by]), arm.elbow(event.q), arm.tip(event.q), p])
+        c = 0.5 * (lo + hi)
+        half = 0.6 * max(hi - lo) + 0.3
+        ax_w.set_xlim(c[0] - half, c[0] + half)
+        ax_w.set_ylim(c[1] - half, c[1] + half)
+        ax_w.set_aspect("equal")
+        ax_w.set_xlabel("x (m)")
+        ax_w.set_ylabel("y (m)")
+        ax_w.set_title(f"contact on link {event.link + 1} (workspace)")
+        ax_w.legend(loc="best", fontsize=8)
+        ax_w.grid(True, alpha=0.25)
+    g = np.asarray(grad, dtype=float)
+    gn = g / max(np.linalg.norm(g), 1e-300)
+    vpsi = np.asarray(event.v_command, dtype=float)
+    tau = np.asarray(event.torque, dtype=float)
+    vphi = np.asarray(event.v_follow, dtype=float)
+
+    def unit(v):
+        n = np.linalg.norm(v)
+        return v / n if n > 0 else v
+
+    eq = np.array([-gn[1], gn[0]])
+    ax_j.plot([-1.3 * eq[0], 1.3 * eq[0]], [-1.3 * eq[1], 1.3 * eq[1]], "--", color="0.5",
+              label="equipotential (tangent)")
+    for vec, col, lab in ((unit(vpsi), "#1f77b4", r"$v_\psi$ (streamline command)"),
+                          (unit(tau), "#d62728", r"$f$ (sensed joint torque)"),
+                          (unit(vphi) * max(np.linalg.norm(vphi) > 0, 0),
+                           "#2ca02c", r"$v_\phi = v_\psi \times (f \times v_\psi)$")):
+        ax_j.annotate("", vec, (0, 0), arrowprops=dict(arrowstyle="->", color=col, lw=2.2))
+        ax_j.plot([], [], color=col, lw=2.2, label=lab)
+    ax_j.plot(0, 0, "ko", ms=5)
+    ax_j.set_xlim(-1.5, 1.5)
+    ax_j.set_ylim(-1.5, 1.5)
+    ax_j.set_aspect("equal")
+    ax_j.set_xlabel(r"$\dot\theta_1$ direction (normalised)")
+    ax_j.set_ylabel(r"$\dot\theta_2$ direction (normalised)")
+    ax_j.set_title("joint space at the contact")
+    ax_j.legend(loc="lower left", fontsize=8)
+    ax_j.grid(True, alpha=0.25)
+    if title:
+        ax_w.figure.suptitle(title, fontsize=13)
+    return np.asarray([ax_w, ax_j], dtype=object)
+
+
+def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(), goals=(),
+                    trajectory=None, title=None):
+    """The c-space after a map update: new obstacle cells circled (figure 19)."""
+    from ._core import _plt
+
+    if axes is None:
+        plt = _plt()
+        _, axes = plt.subplots(1, 2, figsize=(11.5, 5.2), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1, 1.08]})
+    ax_w, ax_c = axes
+    if arm is not None:
+        draw_workspace(ax_w, arm, obstacles=obstacles, goals=goals, unexpected=unexpected)
+        if trajectory is not None and trajectory.contacts:
+            pts = np.array([c.point for c in trajectory.contacts])
+            ax_w.plot(pts[:, 0], pts[:, 1], "x", color="#d62728", ms=5, label="sensed contact")
+        ax_w.legend(loc="lower left", fontsize=8)
+    handles = draw_cspace(ax_c, update.grid, title="configuration space after the update")
+    cells = np.asarray(update.new_cells).reshape(-1, 2)
+    if len(cells):
+        from ..arm import index_to_angles
+
+        q = index_to_angles(cells, update.grid.shape)
+        ax_c.plot(q[:, 0], q[:, 1], "o", mfc="none", mec="#d62728", ms=9, mew=1.4, zorder=8)
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec="#d62728",
+                              label=f"new obstacle cells ({len(cells)})"))
+    if trajectory is not None:
+        qb = _break_wraps(trajectory.q)
+        ax_c.plot(qb[:, 0], qb[:, 1], "-", color=_PATH_COLOURS[0], lw=1.2, alpha=0.8)
+    ax_c.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.9)
+    note = (f"warm re-solve: {update.warm_iterations} it, {update.warm_time * 1e3:.0f} ms\n"
+            f"cold solve:    {update.cold_iterations} it, {update.cold_time * 1e3:.0f} ms\n"
+            f"max |warm - cold| = {update.max_difference:.1e}")
+    ax_c.text(0.03, 0.97, note, transform=ax_c.transAxes, va="top", ha="left", fontsize=9,
+              family="monospace",
+              bbox=dict(boxstyle="round", facecolor="white", edgecolor="0.4", alpha=0.92))
+    if title:
+        ax_c.figure.suptitle(title, fontsize=13)
+    return np.asarray([ax_w, ax_c], dtype=object)
