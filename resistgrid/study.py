@@ -1192,41 +1192,66 @@ FINDINGS_VARIANTS = (
     ("blend k=0.5", {"k": 0.5}),
     ("robust log u", {"k": 1.0, "precision": "robust"}),
 )
+#: Resistor tolerances (% sigma) of the findings' tolerance sweep.
 FINDINGS_TOLERANCES = (0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
-FINDINGS_BITS = (4, 6, 8, 10, 12, 14, 16)
+#: ADC resolutions of the findings' read-out sweep.
+FINDINGS_BITS = (4, 6, 8, 10, 12, 14, 16, 20, 24)
 
 
 @dataclass(eq=False)
 class Findings:
-    """The findings table: per map and potential, where success falls below a level."""
+    """The findings table: per map and potential, where success falls below a level.
+
+    Attributes
+    ----------
+    rows : list of dict
+        ``map``, ``variant``, ``ideal`` (success rate with nominal resistors
+        and a float64 read-out), ``tolerance`` (smallest tolerance at which
+        the mean success rate is below ``level``; 0 if the ideal already is;
+        inf if never), ``length_ratio`` and ``hausdorff`` (means at the
+        largest tolerance), ``bits`` (fewest ADC bits from which the success
+        rate stays >= ``level``; inf if none).
+    level : float
+    command : str
+        The command that regenerates the table.
+    protocol : str
+        The sweep settings, for the caption.
+    results : StudyResults
+        Every trial behind the table.
+    """
 
     rows: list
     level: float
     command: str
+    protocol: str = ""
     results: StudyResults | None = None
 
     def to_markdown(self) -> str:
-        """The table as Markdown, with the command that regenerates it."""
+        """The table as Markdown, with its protocol and the regenerating command."""
         pct = f"{100 * self.level:g} %"
 
-        def fmt(v, unit):
-            if v is None or (isinstance(v, float) and math.isnan(v)):
-                return "n/a"
+        def tol(r):
+            v = r["tolerance"]
             if math.isinf(v):
-                return f"> {FINDINGS_TOLERANCES[-1]:g} %" if unit == "%" else \
-                    f"> {FINDINGS_BITS[-1]} bits"
-            return f"{v:g} %" if unit == "%" else f"{int(v)} bits"
+                return f"> {FINDINGS_TOLERANCES[-1]:g} % (never)"
+            if v == 0:
+                return "already at 0 %"
+            return f"{v:g} %"
+
+        def bits(v):
+            return f"> {FINDINGS_BITS[-1]}" if math.isinf(v) else f"{int(v)}"
 
         lines = [
-            f"| map | potential | success, ideal read-out | tolerance where success < {pct} "
+            f"| map | potential | success, nominal circuit | tolerance where success < {pct} "
+            f"| at {FINDINGS_TOLERANCES[-1]:g} %: length ratio, Hausdorff (cells) "
             f"| ADC bits for success >= {pct} |",
-            "|---|---|---|---|---|",
+            "|---|---|---|---|---|---|",
         ]
         for r in self.rows:
-            lines.append(f"| {r['map']} | {r['variant']} | {r['ideal']:.3f} | "
-                         f"{fmt(r['tolerance'], '%')} | {fmt(r['bits'], 'bits')} |")
-        lines.append("")
-        lines.append(f"Regenerate with `{self.command}`.")
+            lines.append(
+                f"| {r['map']} | {r['variant']} | {r['ideal']:.3f} | {tol(r)} | "
+                f"{r['length_ratio']:.3f}, {r['hausdorff']:.2f} | {bits(r['bits'])} |")
+        lines += ["", self.protocol, "", f"Regenerate with `{self.command}`."]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -1235,15 +1260,28 @@ class Findings:
 
 def findings(maps, *, trials: int = 5, seed: int = 0, starts: int = 100,
              level: float = 0.99, results=None, client=None,
-             progress: bool | None = None) -> Findings:
+             progress: bool | None = None, command: str | None = None) -> Findings:
     """Run the standard sweeps and tabulate the findings.
 
     For each map and each potential of :data:`FINDINGS_VARIANTS`, a sweep of
-    the resistor tolerance (0.1 % to 20 %, ideal read-out) and one of the
-    ADC resolution (4 to 16 bits, nominal resistors); the table gives the
-    ideal success rate, the smallest tolerance at which the mean success
-    rate drops below ``level``, and the fewest ADC bits from which it stays
-    at or above ``level``.
+    the resistor tolerance (:data:`FINDINGS_TOLERANCES`, Gaussian, float64
+    read-out) and one of the ADC resolution (:data:`FINDINGS_BITS`, nominal
+    resistors); paths are comparator walks to the lowest neighbour.  For the
+    robust potential the "ADC" is an n-bit fixed-point log read-out
+    (``-log u`` over its range on the map).
+
+    Parameters
+    ----------
+    maps, trials, seed, starts, results, client, progress
+        As for :func:`monte_carlo`.
+    level : float, keyword-only
+        The success rate that counts as working.
+    command : str, optional, keyword-only
+        The command to print under the table.
+
+    Returns
+    -------
+    Findings
     """
     variants = [(label, over) for label, over in FINDINGS_VARIANTS
                 if over.get("precision") != "robust" or _robust_available()]
@@ -1253,24 +1291,36 @@ def findings(maps, *, trials: int = 5, seed: int = 0, starts: int = 100,
         specs.append({**over, "adc_bits": list(FINDINGS_BITS)})
     res = monte_carlo(maps, specs, trials=trials, seed=seed, starts=starts, results=results,
                       client=client, progress=progress)
+    top = FINDINGS_TOLERANCES[-1]
     rows = []
     for name in dict.fromkeys(res.map.tolist()):
         for label, over in variants:
             sel = res.select(map=name, k=over["k"],
                              precision=over.get("precision", "float64"))
-            ideal = sel.select(tolerance=0.0, adc_bits=0)
             tol = sel.select(adc_bits=0)
+            ideal = tol.select(tolerance=0.0)
+            worst = tol.select(tolerance=top)
             bits = sel.select(tolerance=0.0)
             bits = bits._take(bits.adc_bits > 0)
             rows.append({
                 "map": name, "variant": label,
                 "ideal": float(np.mean(ideal.success_rate)),
                 "tolerance": first_below(tol, "tolerance", level=level)[name],
+                "length_ratio": float(np.nanmean(worst.length_ratio)),
+                "hausdorff": float(np.nanmean(worst.hausdorff_mean)),
                 "bits": least_passing(bits, "adc_bits", level=level)[name],
             })
-    return Findings(rows=rows, level=level, results=res,
-                    command="python -m resistgrid.study ../shared/maps/movingai/"
-                            "{maze-32-32-2,room-32-32-4,random-32-32-10}.map")
+    if command is None:
+        names = [str(m) for m in maps] if isinstance(maps, (list, tuple)) and all(
+            isinstance(m, (str, PathLike)) for m in maps) else None
+        command = ("python -m resistgrid.study " + " ".join(names) if names
+                   else "resistgrid.study.findings(...)")
+    protocol = (f"{int(res.n_starts.max()) if len(res) else starts} starts per map (seeded), "
+                f"{trials} trials per point, seed {seed}; paths: comparator walks to the "
+                "lowest neighbour; tolerance sweep: Gaussian resistors, float64 read-out; "
+                "ADC sweep: nominal resistors (for the robust potential an n-bit "
+                "fixed-point read-out of -log u).")
+    return Findings(rows=rows, level=level, command=command, protocol=protocol, results=res)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -1286,8 +1336,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="sweep seed (default: 0)")
     p.add_argument("--results", metavar="CSV", help="results file (resumable)")
     args = p.parse_args(argv)
-    f = findings(args.maps, trials=args.trials, seed=args.seed, starts=args.starts,
-                 results=args.results)
+    command = " ".join(["python -m resistgrid.study", *(argv if argv is not None
+                                                        else sys.argv[1:])])
+    try:
+        f = findings(args.maps, trials=args.trials, seed=args.seed, starts=args.starts,
+                     results=args.results, command=command)
+    except SweepInterrupted as exc:
+        print(exc, file=sys.stderr)
+        return 130
     print(f.to_markdown())
     return 0
 

@@ -332,3 +332,26 @@ def test_resistor_tolerance_never_traps_a_walk_on_a_real_map(maps_dir):
                             trials=3, starts=40, seed=1)
     assert (res.success_rate == 1.0).all()
     assert (res.hausdorff_mean > 0).any()  # but the paths do move
+
+
+# -- the command line -------------------------------------------------------------------
+
+def test_cli_sweep_and_findings(trap, tmp_path, capsys):
+    from resistgrid.cli import main
+
+    grid_file = tmp_path / "trap.npy"
+    np.save(grid_file, trap.labels)
+    out = tmp_path / "sweep.csv"
+    argv = ["study", "sweep", str(grid_file), "--param", "adc_bits=6,12", "--trials", "1",
+            "--starts", "5", "--results", str(out)]
+    assert main(argv) == 0
+    res = study.StudyResults.read_csv(out)
+    assert res.adc_bits.tolist() == [6, 12] and res.map.tolist() == ["trap"] * 2
+    assert_same(res, study.monte_carlo({"trap": trap}, {"adc_bits": [6, 12]}, trials=1,
+                                       starts=5))
+    md = tmp_path / "findings.md"
+    assert main(["study", "findings", str(grid_file), "--trials", "1", "--starts", "4",
+                 "--out", str(md)]) == 0
+    assert md.read_text().startswith("| map | potential |")
+    assert main(["study", "sweep", str(grid_file), "--param", "tolerence=1"]) == 2
+    assert "unknown study parameter" in capsys.readouterr().err
