@@ -37,7 +37,7 @@ from scipy.sparse.csgraph import connected_components
 from ._validation import check_choice
 from .exceptions import GridError
 from .grid import FREE, GOAL, OBSTACLE, SOURCE
-from .network import Network, _axis_slice, _pair_views, pair_indices
+from .network import Network, _axis_slice, _pair_views, circuit_conductances, pair_indices
 
 if TYPE_CHECKING:  # pragma: no cover
     from .field import Field
@@ -45,10 +45,13 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "STATUSES",
     "Path",
+    "Planner",
     "current_path",
     "descent_faces",
     "goal_connected",
     "has_descent",
+    "normalise_start",
+    "plan",
     "sample_gradient",
     "streamline",
     "valid_cells",
@@ -1148,3 +1151,306 @@ def valid_cells(
     reached = np.array([_run_walk(fc, x.astype(np.float64), mc, 1, False)[0] == _REACHED
                         for x in cells], dtype=bool)
     return ok & reached
+
+
+# ---------------------------------------------------------------------------
+# many queries on one map
+# ---------------------------------------------------------------------------
+class _BaseSystem:
+    """The Kirchhoff system of a map with every free cell unknown, factorised once.
+
+    A query fixes a few more nodes (its goals at the low rail, perhaps the
+    start at the high rail).  Fixing nodes ``T`` is the same as injecting the
+    currents ``J`` into them that hold them at their voltages:
+    ``phi = phi0 + W J`` with ``W = A^{-1} E_T``, where ``C J = v_T - phi0_T``
+    and ``C = E_T^T W`` (the capacitance-matrix method).  A free region that
+    nothing anchors is grounded at one node; there the currents must sum to
+    zero and the potential is known up to a constant, one more unknown.
+    """
+
+    def __init__(self, grid, *, bc: str, wall: str, high: float, low: float):
+        from .network import _wall_conductances
+        from .solvers._direct import factorize
+
+        self.grid, self.bc, self.high, self.low = grid, bc, float(high), float(low)
+        labels = grid.labels
+        shape = grid.shape
+        n_all = grid.size
+        free = (labels == FREE).ravel()
+        self.free = free
+        imap = np.full(n_all, -1, dtype=np.int64)
+        imap[free] = np.arange(int(free.sum()))
+        self.imap = imap
+        n = int(free.sum())
+        vfix = np.where(labels.ravel() == GOAL, self.low, self.high)
+        isgoal = (labels == GOAL).ravel()
+        g_pairs = circuit_conductances(grid, bc=bc)
+        walls = _wall_conductances(grid, wall, bc, g_pairs)
+        diag = np.zeros(n)
+        anchor = np.zeros(n)  # conductance to fixed nodes and the wall
+        b = np.zeros(n)
+        bu = np.zeros(n)
+        rows, cols, vals = [], [], []
+        for a in range(grid.ndim):
+            lo, hi = pair_indices(shape, a, grid.periodic[a])
+            lo, hi, ga = lo.ravel(), hi.ravel(), g_pairs[a].ravel()
+            on = (ga > 0) & (lo != hi)
+            both = on & free[lo] & free[hi]
+            i, j, gg = imap[lo[both]], imap[hi[both]], ga[both]
+            rows += [i, j]
+            cols += [j, i]
+            vals += [-gg, -gg]
+            diag += np.bincount(i, weights=gg, minlength=n) + np.bincount(j, weights=gg,
+                                                                          minlength=n)
+            for me, other in ((lo, hi), (hi, lo)):
+                m = on & free[me] & ~free[other]
+                ii = imap[me[m]]
+                anchor += np.bincount(ii, weights=ga[m], minlength=n)
+                b += np.bincount(ii, weights=ga[m] * vfix[other[m]], minlength=n)
+                bu += np.bincount(ii, weights=ga[m] * isgoal[other[m]], minlength=n)
+            if walls[a] is not None:
+                idx = np.arange(n_all).reshape(shape)
+                for sl, gw in ((slice(0, 1), walls[a][0]), (slice(-1, None), walls[a][1])):
+                    cells = idx[_axis_slice(grid.ndim, a, sl)].ravel()
+                    w = gw.ravel()
+                    m = (w > 0) & free[cells]
+                    ii = imap[cells[m]]
+                    anchor += np.bincount(ii, weights=w[m], minlength=n)
+                    b += np.bincount(ii, weights=w[m] * self.high, minlength=n)
+        diag += anchor
+        r = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        c = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+        v = np.concatenate(vals) if vals else np.zeros(0)
+        ii = np.concatenate([r, np.arange(n)])
+        jj = np.concatenate([c, np.arange(n)])
+        vv = np.concatenate([v, diag])
+        self.A = coo_matrix((vv, (ii, jj)), shape=(n, n)).tocsr()
+        ncomp, comp = connected_components(coo_matrix((np.ones(r.size), (r, c)), shape=(n, n)),
+                                           directed=False)
+        anchored = np.bincount(comp, weights=anchor, minlength=ncomp) > 0
+        self.comp, self.anchored = comp, anchored
+        # ground one node of every floating region (its row and column become identity)
+        first = np.full(ncomp, -1, dtype=np.int64)
+        order = np.arange(n)[::-1]
+        first[comp[order]] = order
+        self.ground = np.where(anchored, -1, first)
+        grounded = np.zeros(n, dtype=bool)
+        grounded[self.ground[self.ground >= 0]] = True
+        if grounded.any():
+            keep = ~grounded[ii] & ~grounded[jj]
+            gi = np.flatnonzero(grounded)
+            self.Ag = coo_matrix((np.concatenate([vv[keep], np.ones(gi.size)]),
+                                  (np.concatenate([ii[keep], gi]), np.concatenate([jj[keep], gi]))),
+                                 shape=(n, n)).tocsr()
+            b[grounded] = 0.0
+        else:
+            self.Ag = self.A
+        self.lu = factorize(self.Ag, grid.ndim)
+        self.phi0 = self.lu.solve(b)
+        self.u0 = self.lu.solve(bu) if bu.any() else np.zeros(n)
+
+    def drive(self, terms: np.ndarray, volts: np.ndarray, base: np.ndarray) -> np.ndarray:
+        """``base + W J (+ constants)`` holding unknowns ``terms`` at ``volts``."""
+        n = self.A.shape[0]
+        if terms.size == 0:
+            return base.copy()
+        E = np.zeros((n, terms.size))
+        E[terms, np.arange(terms.size)] = 1.0
+        W = self.lu.solve(E)
+        if W.ndim == 1:
+            W = W[:, None]
+        tc = self.comp[terms]
+        floating = [cc for cc in np.unique(tc) if not self.anchored[cc]]
+        m = terms.size + len(floating)
+        M = np.zeros((m, m))
+        rhs = np.zeros(m)
+        M[: terms.size, : terms.size] = W[terms]
+        rhs[: terms.size] = volts - base[terms]
+        for q, cc in enumerate(floating):
+            inside = tc == cc
+            M[: terms.size, terms.size + q][inside] = 1.0
+            M[terms.size + q, : terms.size][inside] = 1.0
+        sol = np.linalg.solve(M, rhs)
+        x = base + W @ sol[: terms.size]
+        for q, cc in enumerate(floating):
+            x[self.comp == cc] += sol[terms.size + q]
+        return x
+
+
+class Planner:
+    """Plan many start/goal queries on one map, factorising its circuit once.
+
+    Parameters
+    ----------
+    grid : Grid
+        The map (obstacles; goals or sources it already has stay in every
+        query).
+    bc : {"dirichlet", "neumann"}, keyword-only
+        Boundary condition when ``k`` is None.
+    k : float in [0, 1], optional, keyword-only
+        Plan on the blend ``k phi_D + (1 - k) phi_N``.
+    wall : {"fixed", "open"}, keyword-only
+    high, low : float, keyword-only
+    robust : {"auto", True, False}, keyword-only
+        Dirichlet queries are solved in the precision-robust form (``ln u``
+        via :func:`resistgrid.precision.level_scheme`) unless False.
+    start_as_source : bool, optional, keyword-only
+        Hold the start cell at the high rail (the analogue chip's
+        source-sink arrangement).  Default (None): yes for Neumann and for
+        blends (a Neumann circuit otherwise carries no current into dead
+        ends, or none at all where no wall or source is connected), no for
+        Dirichlet.  With the start as the source, the Neumann circuit is
+        driven by the start and the goals alone: its wall is left open (a
+        fixed wall would pull the far field to the high rail and bring back
+        the Dirichlet precision problem).
+
+    Notes
+    -----
+    The circuit with every free cell unknown is factorised once (sparse LU).
+    A query's goals (and start) are extra fixed nodes; holding them at their
+    voltages costs one solve with the stored factors per driven node
+    (the capacitance-matrix method), instead of a new factorisation.  For a
+    Dirichlet query the hitting probability ``u`` itself is driven (goals at
+    1, every other rail at 0), whose entries keep their relative precision;
+    cells where it falls below 1e-200 are finished by the level scheme.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> pl = rg.paths.Planner(rg.gallery.maze(6, seed=2))
+    >>> p = pl.plan((11, 11), [(1, 1)])
+    >>> p.status, p.goal, p.representation
+    ('reached', (1, 1), 'log_u')
+    >>> pn = rg.paths.Planner(rg.gallery.maze(6, seed=2), bc="neumann")
+    >>> pn.plan((11, 11), [(1, 1)]).status
+    'reached'
+    """
+
+    def __init__(self, grid, *, bc: str = "dirichlet", k: float | None = None,
+                 wall: str = "fixed", high: float = 1.0, low: float = 0.0,
+                 robust: bool | str = "auto", start_as_source: bool | None = None):
+        from .network import BCS, WALLS
+        from .superposition import check_k
+
+        check_choice("bc", bc, BCS)
+        check_choice("wall", wall, WALLS)
+        check_choice("robust", str(robust), ("auto", "True", "False"))
+        self.grid = grid
+        self.k = None if k is None else check_k(k)
+        self.bc = "blend" if self.k is not None else bc
+        self.wall, self.high, self.low = wall, float(high), float(low)
+        self.robust = robust
+        if start_as_source is None:
+            start_as_source = self.bc != "dirichlet"
+        self.start_as_source = bool(start_as_source)
+        need = ("dirichlet", "neumann") if self.k is not None else (bc,)
+        # the start-goal pair alone drives a Neumann circuit: a fixed wall would pull
+        # the far field to the high rail (the Dirichlet precision problem again)
+        self.walls = {b: "open" if b == "neumann" and self.start_as_source else wall
+                      for b in need}
+        self.systems = {b: _BaseSystem(grid, bc=b, wall=self.walls[b], high=high, low=low)
+                        for b in need}
+
+    def __repr__(self) -> str:
+        return (f"Planner(shape={self.grid.shape}, bc={self.bc!r}, k={self.k}, "
+                f"start_as_source={self.start_as_source})")
+
+    def _query_grid(self, goals, start):
+        goals = [tuple(int(v) for v in g) for g in goals]
+        grid = self.grid.with_goals(goals) if goals else self.grid
+        if start is not None and self.start_as_source and grid.labels[start] == FREE:
+            grid = grid.with_sources([start])
+        if not (grid.labels == GOAL).any():
+            raise GridError("a query needs at least one goal cell; got none")
+        return grid, goals
+
+    def _field_for(self, bc: str, grid_q, robust: bool):
+        from .field import Field
+        from .network import build_network
+
+        base = self.systems[bc]
+        lab = grid_q.labels.ravel()
+        new = base.free & (lab != FREE)
+        terms = base.imap[new]
+        net = build_network(grid_q, bc=bc, wall=self.walls[bc], high=self.high, low=self.low,
+                            warn_flat=False)
+        is_goal = lab[new] == GOAL
+        if robust:
+            from .precision import RobustField, level_scheme
+
+            x = base.drive(terms, np.where(is_goal, 1.0, 0.0), base.u0)
+            keep = np.ones(base.A.shape[0], dtype=bool)
+            keep[terms] = False
+            conn = goal_connected(net).ravel()[base.free]
+            Lr, sizes = level_scheme(base.A[keep][:, keep], x[keep], conn[keep], 1e-200,
+                                     ndim=grid_q.ndim)
+            log_u = np.full(grid_q.size, -np.inf)
+            log_u[lab == GOAL] = 0.0
+            cells = np.flatnonzero(base.free)[keep]
+            log_u[cells] = Lr
+            log_u = log_u.reshape(grid_q.shape)
+            with np.errstate(under="ignore"):
+                phi = self.high - (self.high - self.low) * np.exp(log_u)
+            phi = np.where(net.fixed, net.v_fixed, phi)
+            return RobustField(phi=phi, grid=grid_q, network=net, bc=bc, method="planner",
+                               info={"level_sizes": sizes}, log_u=log_u, levels=len(sizes),
+                               level_sizes=sizes)
+        x = base.drive(terms, np.where(is_goal, self.low, self.high), base.phi0)
+        phi = np.where(net.fixed, net.v_fixed, self.high)
+        phi_flat = phi.ravel()
+        live = base.free & net.unknown.ravel()
+        phi_flat[live] = x[base.imap[live]]
+        return Field(phi=phi_flat.reshape(grid_q.shape), grid=grid_q, network=net, bc=bc,
+                     method="planner")
+
+    def field(self, goals: Sequence[Sequence[int]] = (), start: Sequence[int] | None = None):
+        """The field of one query: its goals at the low rail (and the start
+        at the high rail if ``start_as_source``)."""
+        from .superposition import blend
+
+        if start is not None:
+            start = normalise_start(start, self.grid)
+        grid_q, _ = self._query_grid(goals, start)
+        if self.k is not None:
+            return blend(self._field_for("dirichlet", grid_q, False),
+                         self._field_for("neumann", grid_q, False), self.k)
+        robust = self.bc == "dirichlet" and self.robust is not False and self.robust != "False"
+        return self._field_for(self.bc, grid_q, robust)
+
+    def plan(self, start: Sequence[int], goals: Sequence[Sequence[int]] = (), *,
+             method: str = "streamline", substeps: int = 4,
+             max_cells: int | None = None) -> Path:
+        """Solve the query and follow it from ``start``.
+
+        ``method="streamline"`` (:func:`streamline`) or ``"current"``
+        (:func:`current_path`).
+        """
+        check_choice("method", method, ("streamline", "current"))
+        start = normalise_start(start, self.grid)
+        fld = self.field(goals, start)
+        if method == "current":
+            return current_path(fld, start, robust=False, max_cells=max_cells)
+        return streamline(fld, start, robust=False, substeps=substeps, max_cells=max_cells)
+
+
+def normalise_start(start, grid) -> tuple[int, ...]:
+    """A start cell inside the grid and outside obstacles (GridError otherwise)."""
+    _, cell = _start_point(start, grid)
+    return cell
+
+
+def plan(grid, start: Sequence[int], goals: Sequence[Sequence[int]] = (), *,
+         bc: str = "dirichlet", k: float | None = None, wall: str = "fixed",
+         start_as_source: bool | None = None, method: str = "streamline",
+         substeps: int = 4) -> Path:
+    """Plan one path on a map: :class:`Planner` for a single query.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> p = rg.paths.plan(rg.gallery.u_trap(24), (20, 3), [(21, 12)], k=0.5)
+    >>> p.status, p.goal
+    ('reached', (21, 12))
+    """
+    return Planner(grid, bc=bc, k=k, wall=wall, start_as_source=start_as_source).plan(
+        start, goals, method=method, substeps=substeps)

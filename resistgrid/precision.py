@@ -25,7 +25,7 @@ from .network import BCS, WALLS, Network, build_network, pair_indices
 from .paths import goal_connected
 from .solvers._direct import factorize
 
-__all__ = ["RobustField", "solve_robust"]
+__all__ = ["RobustField", "level_scheme", "solve_robust"]
 
 
 @dataclass(eq=False, repr=False)
@@ -133,6 +133,63 @@ def _check_threshold(threshold) -> float:
     return t
 
 
+
+def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2):
+    """Continue a first solve ``x`` of ``A u = b`` into ``ln u`` at every
+    candidate, solving again where ``x`` fell below ``threshold``.
+
+    Parameters
+    ----------
+    A : sparse matrix (an M-matrix)
+    x : ndarray
+        The first level's solution (entries of relative accuracy wherever
+        they exceed ``threshold``).
+    candidates : bool ndarray
+        Unknowns that are connected to the data (the goal); others get
+        ``-inf``.
+    threshold : float
+    ndim : int, keyword-only
+        Grid dimension (for the memory estimate of the factorisations).
+
+    Returns
+    -------
+    log_u : ndarray
+    sizes : list of int
+        Unknowns of each level, the first one included.
+
+    Notes
+    -----
+    See :func:`solve_robust`.
+    """
+    nu = x.size
+    Lr = np.full(nu, -np.inf)
+    acc = candidates & (x > threshold)
+    Lr[acc] = np.log(x[acc])
+    sizes = [nu]
+    rest = np.flatnonzero(candidates & ~acc)
+    prev_idx, prev_val = np.flatnonzero(acc), x[acc]
+    offset = 0.0
+    Acsr = A.tocsr()
+    while rest.size:
+        rows = Acsr[rest]
+        rhs = -(rows[:, prev_idx] @ prev_val)
+        s = float(rhs.max()) if rhs.size else 0.0
+        if not s > 0 or not np.isfinite(s):  # pragma: no cover - impossible for M-matrices
+            raise GridError("the level scheme found no boundary data for the remaining "
+                            f"{rest.size} goal-connected cells")
+        rhs /= s
+        offset += np.log(s)
+        y = factorize(rows[:, rest], ndim).solve(rhs)
+        sizes.append(int(rest.size))
+        ok = y > threshold
+        if not ok.any():  # pragma: no cover - impossible for M-matrices
+            raise GridError("the level scheme made no progress; try a larger threshold")
+        Lr[rest[ok]] = np.log(y[ok]) + offset
+        prev_idx, prev_val = rest[ok], y[ok]
+        rest = rest[~ok]
+    return Lr, sizes
+
+
 def solve_robust(
     grid: Grid,
     *,
@@ -221,36 +278,12 @@ def solve_robust(
         A, _ = net.reduced_system()
         bu = _goal_conductance(net)[unk]
         conn = goal_connected(net).ravel()[unk]
-        Lr = np.full(nu, -np.inf)
         lu = net._cache.get("lu")
         if lu is None:
             lu = factorize(A, net.ndim)
             net._cache["lu"] = lu
         x = lu.solve(bu)
-        sizes.append(nu)
-        acc = conn & (x > tau)
-        Lr[acc] = np.log(x[acc])
-        rest = np.flatnonzero(conn & ~acc)
-        prev_idx, prev_val = np.flatnonzero(acc), x[acc]
-        offset = 0.0
-        Acsr = A.tocsr()
-        while rest.size:
-            rhs = -(Acsr[rest][:, prev_idx] @ prev_val)
-            s = float(rhs.max()) if rhs.size else 0.0
-            if not s > 0 or not np.isfinite(s):  # pragma: no cover - impossible for M-matrices
-                raise GridError("the level scheme found no boundary data for the remaining "
-                                f"{rest.size} goal-connected cells")
-            rhs /= s
-            offset += np.log(s)
-            sub = Acsr[rest][:, rest]
-            y = factorize(sub, net.ndim).solve(rhs)
-            sizes.append(int(rest.size))
-            ok = y > tau
-            if not ok.any():  # pragma: no cover - impossible for M-matrices
-                raise GridError("the level scheme made no progress; try a larger threshold")
-            Lr[rest[ok]] = np.log(y[ok]) + offset
-            prev_idx, prev_val = rest[ok], y[ok]
-            rest = rest[~ok]
+        Lr, sizes = level_scheme(A, x, conn, tau, ndim=net.ndim)
         log_u[unk] = Lr
     log_u = log_u.reshape(net.shape)
     with np.errstate(under="ignore"):
