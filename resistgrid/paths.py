@@ -159,6 +159,7 @@ def _log_faces(log_u: np.ndarray, net: Network):
     vplus = np.zeros((nd,) + shape)
     vminus = np.zeros((nd,) + shape)
     live = np.isfinite(log_u)
+    his, los = [], []
     with np.errstate(invalid="ignore"):
         for a in range(nd):
             per = net.periodic[a]
@@ -181,6 +182,17 @@ def _log_faces(log_u: np.ndarray, net: Network):
             vm = -np.expm1(nb_lo - log_u)
             vplus[a] = np.where(c_hi & live, vp, 0.0)
             vminus[a] = np.where(c_lo & live, vm, 0.0)
+            his.append(np.where(c_hi, nb_hi, -np.inf))
+            los.append(np.where(c_lo, nb_lo, -np.inf))
+    # a source (u = 0) has only outflow, u_j - 0; scale it by its largest neighbour
+    src = net.labels == SOURCE
+    if src.any():
+        top = np.max([*his, *los], axis=0)
+        ok = src & np.isfinite(top)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for a in range(nd):
+                vplus[a] = np.where(ok, np.exp(his[a] - top), vplus[a])
+                vminus[a] = np.where(ok, -np.exp(los[a] - top), vminus[a])
     return vplus, vminus
 
 

@@ -393,3 +393,96 @@ def test_path_plot_writes_a_png(tmp_path):
     assert "reached" in ax.get_title()
     save_figure(ax, tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- the planner ---------------------------------------------------------------------------
+def _ref(grid, **kw):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        return rg.solve(grid, method="direct", **kw)
+
+
+@pytest.mark.parametrize("goals", [[(1, 1)], [(1, 1), (13, 13), (7, 3)]])
+def test_planner_fields_equal_fresh_solves(goals):
+    m = rg.gallery.maze(7, seed=4)  # walled all round: the Neumann circuit floats
+    start = (11, 9)
+    gq = m.with_goals(goals)
+    pd = rg.paths.Planner(m, robust=False)
+    np.testing.assert_allclose(pd.field(goals).phi, _ref(gq).phi, atol=1e-13)
+    pr = rg.paths.Planner(m)
+    ref = rg.solve_robust(gq)
+    got = pr.field(goals)
+    assert isinstance(got, rg.RobustField)
+    np.testing.assert_array_equal(np.isfinite(got.log_u), np.isfinite(ref.log_u))
+    fin = np.isfinite(ref.log_u)
+    np.testing.assert_allclose(got.log_u[fin], ref.log_u[fin], rtol=1e-12, atol=1e-13)
+    pn = rg.paths.Planner(m, bc="neumann")
+    assert pn.start_as_source
+    gs = gq.with_sources([start])
+    np.testing.assert_allclose(pn.field(goals, start).phi, _ref(gs, bc="neumann").phi,
+                               atol=1e-12)
+    pb = rg.paths.Planner(m, k=0.25)
+    np.testing.assert_allclose(pb.field(goals, start).phi,
+                               rg.blend(_ref(gs), _ref(gs, bc="neumann", wall="open"), 0.25).phi,
+                               atol=1e-12)
+
+
+def test_planner_anchored_neumann_with_the_wall_fixed_equals_a_fresh_solve():
+    room = rg.Grid(np.zeros((14, 16), dtype=np.int8))
+    pn = rg.paths.Planner(room, bc="neumann", start_as_source=False)
+    gq = room.with_goals([(3, 3), (10, 4)])
+    np.testing.assert_allclose(pn.field([(3, 3), (10, 4)]).phi, _ref(gq, bc="neumann").phi,
+                               atol=1e-13)
+    pn2 = rg.paths.Planner(room, bc="neumann")  # source-sink: wall left open
+    gs = room.with_goals([(3, 3)]).with_sources([(12, 14)])
+    np.testing.assert_allclose(pn2.field([(3, 3)], (12, 14)).phi,
+                               _ref(gs, bc="neumann", wall="open").phi, atol=1e-12)
+
+
+def test_planner_paths_reach_from_every_cell_of_a_maze_for_every_circuit():
+    m = rg.gallery.maze(5, seed=7)
+    goal = (1, 1)
+    cells = [tuple(c) for c in np.argwhere(m.free)]
+    for kw in ({"bc": "dirichlet"}, {"bc": "neumann"}, {"k": 0.5}):
+        pl = rg.paths.Planner(m, **kw)
+        for c in cells:
+            p = pl.plan(c, [goal])
+            assert p.status == "reached", (kw, c, p.message)
+            _check_geometry(p, p.field.grid)
+            assert pl.plan(c, [goal], method="current").status == "reached"
+
+
+def test_planner_reports_no_path_across_components():
+    lab = np.zeros((8, 12), dtype=np.int8)
+    lab[:, 6] = rg.OBSTACLE
+    grid = rg.Grid(lab)
+    for kw in ({"bc": "dirichlet"}, {"bc": "neumann"}, {"k": 0.5}):
+        p = rg.paths.Planner(grid, **kw).plan((4, 10), [(4, 2)])
+        assert p.status == "no_path" and p.goal is None, (kw, p.message)
+
+
+def test_plan_helper_and_bad_queries():
+    g = rg.gallery.u_trap(20)
+    p = rg.paths.plan(g, (17, 2), [(17, 10)], bc="neumann")
+    assert p.status == "reached" and p.goal == (17, 10)
+    with pytest.raises(rg.GridError, match="at least one goal"):
+        rg.paths.Planner(rg.Grid(np.zeros((4, 4), dtype=np.int8))).plan((1, 1), [])
+    pl = rg.paths.Planner(g)
+    with pytest.raises(rg.GridError, match=r"goal \(5, 5\) lies inside an obstacle"):
+        pl.plan((17, 2), [(5, 5)])
+    with pytest.raises(rg.GridError, match=r"start \(5, 5\) lies inside an obstacle"):
+        pl.plan((5, 5), [(17, 10)])
+    with pytest.raises(rg.GridError, match="method"):
+        pl.plan((17, 2), [(17, 10)], method="astar")
+
+
+def test_planner_reaches_the_far_end_of_a_long_one_cell_maze():
+    m = rg.gallery.maze(24, seed=1)  # 49 x 49, 1-cell corridors
+    pl = rg.paths.Planner(m)
+    f = pl.field([(1, 1)])
+    far = np.unravel_index(np.argmin(np.where(np.isfinite(f.log_u), f.log_u, 0.0)), m.shape)
+    assert f.log10_u[far] < -300  # far below float64's range
+    p = pl.plan(far, [(1, 1)])
+    assert p.status == "reached" and p.representation == "log_u" and p.length > 400
