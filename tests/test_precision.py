@@ -1,0 +1,169 @@
+"""The precision-robust potential ln u against analytic decay rates, an
+independent float64 solve, threshold independence, and the promise that the
+streamline from every goal-connected cell reaches the goal."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import resistgrid as rg
+from resistgrid.paths import goal_connected, has_descent, valid_cells
+from resistgrid.precision import level_scheme
+
+
+def _complementary(grid):
+    """u solved directly in float64: goal 1 V, obstacles and wall 0 V."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        return rg.solve(grid, method="direct", high=0.0, low=1.0)
+
+
+@pytest.mark.parametrize("length", [50, 1200])
+def test_one_cell_corridor_matches_the_analytic_decay(length):
+    # 4 u_j = u_{j-1} + u_{j+1}, u = 1 at the goal (column 1), 0 at the end wall:
+    # u_j = sinh(lam (L + 1 - j)) / sinh(lam L), cosh(lam) = 2
+    g = rg.gallery.corridor(length)
+    f = rg.solve_robust(g)
+    lam = np.arccosh(2.0)
+    j = np.arange(1, length + 1)
+    exact = (np.log(-np.expm1(-2 * lam * (length + 1 - j))) + lam * (length + 1 - j)
+             - np.log(-np.expm1(-2 * lam * length)) - lam * length)
+    np.testing.assert_allclose(f.log_u[1, 1:length + 1], exact, rtol=1e-12, atol=1e-12)
+    assert f.relative_residual < 1e-12
+    if length > 600:
+        assert f.levels > 1 and np.isfinite(f.log_u[1, length])
+
+
+@pytest.mark.parametrize("width, ratio", [(3, 0.473), (5, 0.599)])
+def test_wider_corridors_decay_by_the_measured_factor(width, ratio):
+    f = rg.solve_robust(rg.gallery.corridor(400, width=width))
+    mid = 1 + width // 2
+    rates = np.exp(np.diff(f.log_u[mid, 100:300]))
+    np.testing.assert_allclose(rates, ratio, atol=5e-4)
+
+
+def test_three_dimensional_corridor():
+    # 6 u_j = u_{j-1} + u_{j+1}: ratio 3 - sqrt(8) per cell
+    lab = np.full((3, 3, 700), rg.OBSTACLE, dtype=np.int8)
+    lab[1, 1, 1:-1] = rg.FREE
+    lab[1, 1, 1] = rg.GOAL
+    f = rg.solve_robust(rg.Grid(lab))
+    assert f.levels > 1
+    np.testing.assert_allclose(np.exp(np.diff(f.log_u[1, 1, 10:600])), 3 - np.sqrt(8),
+                               rtol=1e-9)
+
+
+def test_agrees_with_a_float64_solve_where_u_is_representable():
+    g = rg.gallery.maze(30, seed=2)
+    f = rg.solve_robust(g)
+    u = _complementary(g).phi
+    ok = np.isfinite(f.log_u) & (u > 1e-250)
+    assert ok.sum() > 100
+    np.testing.assert_allclose(np.exp(f.log_u[ok]), u[ok], rtol=1e-10)
+    assert f.log10_u[np.isfinite(f.log_u)].min() < -400  # and it goes on below underflow
+
+
+def test_threshold_does_not_change_the_result():
+    g = rg.gallery.maze(30, seed=2)
+    a = rg.solve_robust(g, threshold=1e-200)
+    b = rg.solve_robust(g, threshold=1e-60)
+    assert b.levels > a.levels
+    fin = np.isfinite(a.log_u)
+    np.testing.assert_array_equal(fin, np.isfinite(b.log_u))
+    np.testing.assert_allclose(a.log_u[fin], b.log_u[fin], rtol=1e-12, atol=1e-12)
+
+
+def test_phi_view_and_cells_without_a_path():
+    lab = np.zeros((6, 10), dtype=np.int8)
+    lab[:, 5] = rg.OBSTACLE
+    lab[2, 1] = rg.GOAL
+    f = rg.solve_robust(rg.Grid(lab))
+    assert np.all(f.log_u[:, 6:] == -np.inf) and np.all(f.phi[:, 6:] == 1.0)
+    assert f.log_u[2, 1] == 0.0 and f.phi[2, 1] == 0.0
+    ref = rg.solve(rg.Grid(lab), method="direct")
+    np.testing.assert_allclose(f.phi, ref.phi, atol=1e-14)
+    assert "RobustField" in repr(f)
+
+
+def test_level_scheme_on_a_chain_reaches_far_below_underflow():
+    # a 1-D chain with a leak to ground at every node: u_j = r^j, far below 1e-308
+    n = 3000
+    leak = 2.0  # diag 4, off-diagonals -1: ratio 2 - sqrt 3
+    import scipy.sparse as sp
+
+    A = sp.diags([-np.ones(n - 1), np.full(n, 2.0 + leak), -np.ones(n - 1)], [-1, 0, 1])
+    b = np.zeros(n)
+    b[0] = 1.0
+    from scipy.sparse.linalg import spsolve
+
+    x = spsolve(A.tocsc(), b)
+    L, sizes = level_scheme(A, x, np.ones(n, dtype=bool), 1e-200)
+    assert len(sizes) > 5
+    r = 2 - np.sqrt(3)
+    np.testing.assert_allclose(np.diff(L[10:2900]), np.log(r), rtol=1e-10)
+
+
+@pytest.mark.parametrize("bad", [0.0, 1.0, -1e-10, np.nan, "x"])
+def test_bad_threshold(bad):
+    with pytest.raises(rg.GridError, match="threshold"):
+        rg.solve_robust(rg.gallery.corridor(5), threshold=bad)
+
+
+def test_network_mismatch_is_refused():
+    g = rg.gallery.corridor(5)
+    net = rg.build_network(g, bc="dirichlet")
+    with pytest.raises(rg.GridError, match="network was built"):
+        rg.solve_robust(g, bc="neumann", network=net)
+
+
+# --- the valid-cell fraction: every goal-connected cell reaches the goal -------------------
+def _goal_near_centre(grid):
+    """The free cell of the largest 4-connected free region nearest the map centre."""
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(grid.free)
+    big = np.bincount(lab[lab > 0]).argmax()
+    cells = np.argwhere(lab == big)
+    centre = (np.array(grid.shape) - 1) / 2
+    return tuple(int(v) for v in cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])
+
+
+def _three_forms(grid):
+    f = rg.solve(grid, method="direct")
+    u = _complementary(grid)
+    r = rg.solve_robust(grid)
+    return f, u, r
+
+
+@pytest.mark.maps
+@pytest.mark.parametrize("name", ["maze-32-32-2", "room-32-32-4", "random-32-32-10"])
+def test_every_cell_of_the_small_maps_is_valid(maps_dir, name):
+    g = rg.load_map(maps_dir / "movingai" / f"{name}.map")
+    g = g.with_goals([_goal_near_centre(g)])
+    f, u, r = _three_forms(g)
+    conn = goal_connected(r.network)
+    vr = valid_cells(r)
+    assert vr.size == conn.sum() and vr.all()
+    assert has_descent(r)[conn].all()
+    # the float64 forms are measured, not required; phi loses cells on the maze
+    vf = valid_cells(f, robust=False)
+    if name == "maze-32-32-2":
+        assert vf.mean() < 0.9
+    # u itself stays representable on 32x32 maps (it only underflows after ~500 cells)
+    assert valid_cells(u).all()
+    # the default ("auto") streamline falls back to the robust form and reaches too
+    cells = np.argwhere(conn)[::17]
+    assert all(rg.streamline(f, tuple(c)).reached for c in cells)
+
+
+@pytest.mark.slow
+def test_every_cell_of_a_161_maze_with_one_cell_corridors_is_valid():
+    g = rg.gallery.maze(80, seed=0)  # 161 x 161, paths of thousands of cells
+    f, u, r = _three_forms(g)
+    assert r.log10_u[np.isfinite(r.log_u)].min() < -2000
+    vr = valid_cells(r)
+    assert vr.size == goal_connected(r.network).sum() == 12798 and vr.all()
+    assert valid_cells(f).mean() < 0.05 and valid_cells(u).mean() < 0.2
