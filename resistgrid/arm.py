@@ -709,6 +709,7 @@ def problem_a(*, two_goals: bool = False) -> ArmProblem:
     starts = [(-2.5, 1.5), (2.4, 1.9), (-1.2, -1.4), (2.6, -1.0), (-0.5, -2.6), (-2.0, 0.5)]
     if two_goals:
         goals.append((-1.45, 0.55, -1.05, 0.95))
+        starts = [(-2.5, 1.5), (0.5, -2.8), (-1.0, -0.8)]
     return ArmProblem(
         name="A" if not two_goals else "A (two goals)",
         arm=TwoLinkArm(1.0, 1.0),

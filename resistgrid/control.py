@@ -849,7 +849,7 @@ def _components(previous: Field):
     return None, [(previous.bc, previous.phi)]
 
 
-def resolve_field(previous: Field, grid: Grid, *, method: str = "sor", tol: float = 1e-10,
+def resolve_field(previous: Field, grid: Grid, *, method: str = "amg", tol: float = 1e-10,
                   compare: bool = True, new_cells=None) -> MapUpdate:
     """Re-solve a field on an updated map, warm-started from the previous one.
 
@@ -916,6 +916,9 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "sor", tol: floa
         out = fields[0] if k is None else blend(fields[0], fields[1], k)
         return out, its, time.perf_counter() - t0
 
+    if method == "amg":
+        import pyamg  # noqa: F401  (import time is not solve time)
+
     warm, warm_it, warm_t = run([phi for _, phi in parts])
     cold, cold_it, cold_t, diff = None, 0, 0.0, float("nan")
     if compare:
@@ -927,7 +930,7 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "sor", tol: floa
                      cold_time=cold_t, max_difference=diff)
 
 
-def map_update(field: Field, trajectory: Trajectory, *, method: str = "sor",
+def map_update(field: Field, trajectory: Trajectory, *, method: str = "amg",
                tol: float = 1e-10, min_contacts: int = 1, compare: bool = True) -> MapUpdate:
     """:func:`update_map` then :func:`resolve_field`: the paper's figure 19.
 

@@ -30,7 +30,7 @@ _PATH_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf
                  "#8c564b", "#e377c2")
 
 
-def arm_axes(axes=None, *, figsize=(11.5, 5.2)):
+def arm_axes(axes=None, *, figsize=(11.5, 6.0)):
     """Two Axes, workspace (left) and c-space (right), of a new figure unless given."""
     if axes is not None:
         axes = np.asarray(axes, dtype=object).ravel()
@@ -64,6 +64,15 @@ def _rects(ax, rects, *, colour, label=None, hatch=None, zorder=2, edge=None):
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor=colour,
                                edgecolor=edge or colour, hatch=hatch, lw=1.0,
                                zorder=zorder, label=label if i == 0 else None))
+
+
+def _legend_below(ax, handles=None, *, ncol=3):
+    """A legend under the Axes, out of the way of the paths."""
+    kw = dict(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=ncol, fontsize=8,
+              frameon=False)
+    if handles is None:
+        return ax.legend(**kw)
+    return ax.legend(handles=handles, **kw)
 
 
 def draw_arm(ax, arm, q, *, colour="0.15", alpha=1.0, lw=2.5, joints=True, zorder=5,
@@ -137,14 +146,20 @@ def draw_cspace(ax, grid, *, field=None, potential=False, contours=False, colorb
     if contours and field is not None:
         th = -np.pi + (np.arange(labels.shape[0]) + 0.5) * 2 * np.pi / labels.shape[0]
         th2 = -np.pi + (np.arange(labels.shape[1]) + 0.5) * 2 * np.pi / labels.shape[1]
-        phi = np.where(labels == FREE, field.phi, np.nan)
-        levels = np.linspace(np.nanmin(phi), np.nanmax(phi), 14)[1:-1]
-        if np.isfinite(levels).all() and np.ptp(levels) > 0:
-            ax.contour(th, th2, phi.T, levels=levels, colors="#4a90c2", linewidths=0.6,
-                       alpha=0.8)
-            from matplotlib.lines import Line2D
+        free = labels == FREE
+        gap = np.where(free, float(field.high) - np.asarray(field.phi), np.nan)
+        ok = free & (gap > 0)
+        if ok.sum() > 3:
+            # equal steps of log(V_high - phi): the far field of a Dirichlet-heavy
+            # potential gets as many lines as the neighbourhood of the goal
+            lg = np.where(ok, np.log10(np.where(ok, gap, 1.0)), np.nan)
+            lo, hi = np.nanpercentile(lg, [3, 97])
+            if hi > lo:
+                ax.contour(th, th2, lg.T, levels=np.linspace(lo, hi, 14), colors="#4a90c2",
+                           linestyles="solid", linewidths=0.5, alpha=0.6)
+                from matplotlib.lines import Line2D
 
-            handles.append(Line2D([], [], color="#4a90c2", lw=0.8, label="equipotential"))
+                handles.append(Line2D([], [], color="#4a90c2", lw=0.8, label="equipotential"))
     counts = np.bincount(labels.ravel(), minlength=4)
     handles.append(Patch(color=_OBSTACLE, label="c-space obstacle"))
     if counts[SOURCE]:
@@ -226,9 +241,11 @@ def plot_arm_paths(arm, grid, *, obstacles=(), goals=(), unexpected=(), paths=()
         ax_c.plot(qb[:, 0], qb[:, 1], "-", color=col, lw=1.6, zorder=7)
         ax_c.plot(*p[-1], "o", color=col, ms=4, zorder=8)
         handles.append(Line2D([], [], color=col, lw=1.6, label=lab))
+    many = len(starts) > 1
     for q in starts:
         q = np.asarray(q, dtype=float)
-        draw_arm(ax_w, arm, q, colour="0.1", lw=2.2)
+        draw_arm(ax_w, arm, q, colour="0.1", lw=1.6 if many else 2.2,
+                 alpha=0.45 if many else 1.0)
         tip = arm.tip(q)
         ax_w.annotate("S", tip, xytext=(5, 5), textcoords="offset points", fontsize=12,
                       fontweight="bold", zorder=9)
@@ -240,8 +257,8 @@ def plot_arm_paths(arm, grid, *, obstacles=(), goals=(), unexpected=(), paths=()
                   fontsize=10, zorder=10,
                   bbox=dict(boxstyle="round", facecolor="white", edgecolor="0.4", alpha=0.92))
     if legend:
-        ax_w.legend(loc="lower left", fontsize=8, framealpha=0.9)
-        ax_c.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.9)
+        _legend_below(ax_w)
+        _legend_below(ax_c, handles)
     if title:
         ax_w.figure.suptitle(title, fontsize=13)
     return np.array([ax_w, ax_c], dtype=object)
@@ -274,7 +291,7 @@ def plot_trajectory(traj, axes=None, *, title=None, every=None, field=None):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    ax_w.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    _legend_below(ax_w)
     h = [Patch(color=_OBSTACLE, label="c-space obstacle (mapped)"),
          Patch(color=_GOAL, label="goal"),
          Line2D([], [], color=_PATH_COLOURS[0], lw=1.6, label="configuration"),
@@ -283,7 +300,7 @@ def plot_trajectory(traj, axes=None, *, title=None, every=None, field=None):
         h.insert(1, Patch(color=_SOURCE, label=r"virtual obstacle ($\sin\theta_2=0$)"))
     if field is not None:
         h.append(Line2D([], [], color="#4a90c2", lw=0.8, label="equipotential"))
-    ax_c.legend(handles=h, loc="lower right", fontsize=8, framealpha=0.9)
+    _legend_below(ax_c, h)
     return axes
 
 
@@ -335,7 +352,10 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
     gn = g / max(np.linalg.norm(g), 1e-300)
     vpsi = np.asarray(event.v_command, dtype=float)
     tau = np.asarray(event.torque, dtype=float)
-    vphi = np.asarray(event.v_follow, dtype=float)
+    from ..control import equipotential_velocity
+
+    vphi = equipotential_velocity(g, tau)
+    cmd = np.asarray(event.v_follow, dtype=float)
 
     def unit(v):
         n = np.linalg.norm(v)
@@ -344,12 +364,14 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
     eq = np.array([-gn[1], gn[0]])
     ax_j.plot([-1.3 * eq[0], 1.3 * eq[0]], [-1.3 * eq[1], 1.3 * eq[1]], "--", color="0.5",
               label="equipotential (tangent)")
-    for vec, col, lab in ((unit(vpsi), "#1f77b4", r"$v_\psi$ (streamline command)"),
-                          (unit(tau), "#d62728", r"$f$ (sensed joint torque)"),
-                          (unit(vphi) * max(np.linalg.norm(vphi) > 0, 0),
-                           "#2ca02c", r"$v_\phi = v_\psi \times (f \times v_\psi)$")):
-        ax_j.annotate("", vec, (0, 0), arrowprops=dict(arrowstyle="->", color=col, lw=2.2))
-        ax_j.plot([], [], color=col, lw=2.2, label=lab)
+    for vec, col, lab, ls in ((unit(vpsi), "#1f77b4", r"$v_\psi$ (streamline command)", "-"),
+                              (unit(tau), "#d62728", r"$f$ (sensed joint torques)", "-"),
+                              (unit(vphi), "#2ca02c", r"$v_\phi = v_\psi \times (f \times v_\psi)$",
+                               "-"),
+                              (unit(cmd), "#9467bd", "command taken (sliding part kept)", ":")):
+        ax_j.annotate("", vec, (0, 0), arrowprops=dict(arrowstyle="->", color=col, lw=2.2,
+                                                       ls=ls))
+        ax_j.plot([], [], color=col, lw=2.2, ls=ls, label=lab)
     ax_j.plot(0, 0, "ko", ms=5)
     ax_j.set_xlim(-1.5, 1.5)
     ax_j.set_ylim(-1.5, 1.5)
@@ -365,13 +387,13 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
 
 
 def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(), goals=(),
-                    trajectory=None, title=None):
+                    trajectory=None, rerun=None, title=None):
     """The c-space after a map update: new obstacle cells circled (figure 19)."""
     from ._core import _plt
 
     if axes is None:
         plt = _plt()
-        _, axes = plt.subplots(1, 2, figsize=(11.5, 5.2), layout="constrained",
+        _, axes = plt.subplots(1, 2, figsize=(11.5, 6.0), layout="constrained",
                                  gridspec_kw={"width_ratios": [1, 1.08]})
     ax_w, ax_c = axes
     if arm is not None:
@@ -379,7 +401,7 @@ def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(),
         if trajectory is not None and trajectory.contacts:
             pts = np.array([c.point for c in trajectory.contacts])
             ax_w.plot(pts[:, 0], pts[:, 1], "x", color="#d62728", ms=5, label="sensed contact")
-        ax_w.legend(loc="lower left", fontsize=8)
+        _legend_below(ax_w)
     handles = draw_cspace(ax_c, update.grid, title="configuration space after the update")
     cells = np.asarray(update.new_cells).reshape(-1, 2)
     if len(cells):
@@ -391,10 +413,20 @@ def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(),
 
         handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec="#d62728",
                               label=f"new obstacle cells ({len(cells)})"))
-    if trajectory is not None:
-        qb = _break_wraps(trajectory.q)
-        ax_c.plot(qb[:, 0], qb[:, 1], "-", color=_PATH_COLOURS[0], lw=1.2, alpha=0.8)
-    ax_c.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.9)
+    from matplotlib.lines import Line2D
+
+    for run, col, lab in ((trajectory, _PATH_COLOURS[0], "run that sensed the contacts"),
+                          (rerun, _PATH_COLOURS[2], "run on the re-solved field")):
+        if run is None:
+            continue
+        qb = _break_wraps(run.q)
+        ax_c.plot(qb[:, 0], qb[:, 1], "-", color=col, lw=1.4, alpha=0.9)
+        handles.append(Line2D([], [], color=col, lw=1.4,
+                              label=f"{lab} ({run.status}, {len(run.contacts)} contacts)"))
+        if arm is not None:
+            tip = arm.tip(run.q)
+            ax_w.plot(tip[:, 0], tip[:, 1], "-", color=col, lw=1.4, alpha=0.9)
+    _legend_below(ax_c, handles, ncol=2)
     note = (f"warm re-solve: {update.warm_iterations} it, {update.warm_time * 1e3:.0f} ms\n"
             f"cold solve:    {update.cold_iterations} it, {update.cold_time * 1e3:.0f} ms\n"
             f"max |warm - cold| = {update.max_difference:.1e}")
