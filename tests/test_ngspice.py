@@ -81,14 +81,19 @@ def test_source_current_matches_nodal_analysis(ngspice, tmp_path):
 
 
 @pytest.mark.ngspice
-def test_hand_written_netlist_through_ngspice(ngspice):
+@pytest.mark.parametrize("name", ["bridge", "divider", "sources"])
+def test_hand_written_netlist_through_ngspice(ngspice, name):
     from pathlib import Path
 
-    path = Path(__file__).resolve().parent / "data" / "spice" / "bridge.cir"
+    path = Path(__file__).resolve().parent / "data" / "spice" / f"{name}.cir"
     op = NgSpice(ngspice).run(path)
-    ours = rg.spice.read_netlist(path).solve()
+    net = rg.spice.read_netlist(path)
+    ours = net.solve()
+    assert set(op.voltages) == {k.lower() for k in ours}
     for node, v in ours.items():
         assert op.voltages[node.lower()] == pytest.approx(v, rel=1e-9, abs=1e-15)
+    for src, i in net.source_currents().items():
+        assert op.currents[src.lower()] == pytest.approx(i, rel=1e-9, abs=1e-15)
 
 
 @pytest.mark.ngspice

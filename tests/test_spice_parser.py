@@ -142,6 +142,24 @@ def test_voltage_source_between_two_nodes_and_currents():
     assert i["V1"] == pytest.approx(-2.0)
 
 
+def test_voltage_source_between_non_ground_nodes():
+    # no chain of sources ties V1 to ground: it becomes a nodal-analysis row
+    net = parse_netlist("t\nV1 a b 2\nR1 a 0 1\nR2 b 0 1\n")
+    assert net.solve() == {"a": pytest.approx(1.0), "b": pytest.approx(-1.0)}
+    assert net.source_currents() == {"V1": pytest.approx(-1.0)}
+
+
+def test_mixed_source_chain_and_floating_source():
+    text = "t\nV1 a 0 4\nR1 a b 2\nV2 b c 1\nR2 c 0 2\nI1 0 c 1\n"
+    net = parse_netlist(text)
+    v = net.solve()
+    # a = 4; b - c = 1; KCL at the b-c supernode: (4 - b)/2 + 1 = c/2 -> c = 2.5, b = 3.5
+    assert v == {"a": pytest.approx(4.0), "b": pytest.approx(3.5), "c": pytest.approx(2.5)}
+    i = net.source_currents()
+    assert i["V2"] == pytest.approx(0.25)  # R1's 0.25 A enters V2 at its + terminal
+    assert i["V1"] == pytest.approx(-0.25)
+
+
 def test_kirchhoff_current_law_on_random_network(rng):
     n = 12
     lines = ["random", "V1 n0 0 1"]

@@ -135,8 +135,13 @@ class NetlistNetwork:
 
     Notes
     -----
-    :meth:`solve` is modified nodal analysis: unknowns are the voltages of
-    the non-ground nodes and the currents of the voltage sources,
+    :meth:`solve` is nodal analysis.  Nodes that chains of voltage sources
+    tie to ground take their voltages from them; the others solve the
+    reduced conductance Laplacian :math:`G_{uu} v_u = J_u - G_{uf} v_f` with
+    resistgrid's sparse direct solver (the system of a grid).  Voltage
+    sources between nodes that no chain ties to ground are added as
+    modified-nodal-analysis rows: unknowns are then the voltages and the
+    currents of those sources,
 
     .. math::
 
@@ -160,6 +165,7 @@ class NetlistNetwork:
         self.resistance = np.asarray(resistance, dtype=np.float64)
         self.sources = list(sources)
         self._solution = None
+        self._index = None
 
     def __repr__(self) -> str:
         nv = sum(s.kind == "V" for s in self.sources)
@@ -175,9 +181,11 @@ class NetlistNetwork:
     # -- checks ---------------------------------------------------------------
     def _node_index(self) -> dict[str, int]:
         """Lower-case node name -> index into ``nodes`` (ground aliases included)."""
-        index = {n.lower(): k for k, n in enumerate(self.nodes)}
-        index.update(dict.fromkeys(GROUND_NAMES, 0))
-        return index
+        if self._index is None:
+            index = {n.lower(): k for k, n in enumerate(self.nodes)}
+            index.update(dict.fromkeys(GROUND_NAMES, 0))
+            self._index = index
+        return self._index
 
     def _source_edges(self, kind: str) -> tuple[list[Source], np.ndarray]:
         index = self._node_index()
@@ -221,37 +229,92 @@ class NetlistNetwork:
             )
 
     # -- nodal analysis ---------------------------------------------------------
+    def _source_tree(self, vsrc, vends) -> tuple[np.ndarray, np.ndarray, list, list[int]]:
+        """Voltages fixed by chains of voltage sources from ground.
+
+        Returns ``(fixed, v, order, floating)``: which nodes are fixed, their
+        voltages, the fixed nodes in breadth-first order from ground with the
+        source that reached each (``(node, source index)``), and the indices
+        of the sources that no chain from ground reaches.
+        """
+        n = self.n_nodes
+        fixed = np.zeros(n, dtype=bool)
+        v = np.zeros(n)
+        fixed[0] = True
+        by_node: dict[int, list[int]] = {}
+        for k, (p, q) in enumerate(vends.tolist()):
+            by_node.setdefault(p, []).append(k)
+            by_node.setdefault(q, []).append(k)
+        order = []
+        queue = [0]
+        used = set()
+        while queue:
+            node = queue.pop(0)
+            for k in by_node.get(node, ()):
+                if k in used:
+                    continue
+                used.add(k)
+                p, q = vends[k].tolist()
+                other = q if node == p else p
+                # V(plus) - V(minus) = E
+                v[other] = v[node] - vsrc[k].value if other == q else v[node] + vsrc[k].value
+                fixed[other] = True
+                order.append((other, k))
+                queue.append(other)
+        floating = [k for k in range(len(vsrc)) if k not in used]
+        return fixed, v, order, floating
+
     def _solve(self) -> tuple[np.ndarray, np.ndarray]:
         if self._solution is not None:
             return self._solution
         self._check_solvable()
-        n = self.n_nodes - 1  # unknown voltages: every node but ground (index 0)
+        from ..solvers._direct import solve_direct
+
+        n = self.n_nodes
         vsrc, vends = self._source_edges("V")
         isrc, iends = self._source_edges("I")
-        m = len(vsrc)
+        fixed, v, order, loose = self._source_tree(vsrc, vends)
         a, b = self.resistor_nodes[:, 0], self.resistor_nodes[:, 1]
         g = 1.0 / self.resistance
-        rows = [a, b, a, b]
-        cols = [a, b, b, a]
-        vals = [g, g, -g, -g]
-        k = np.arange(m) + n + 1
-        for col, sign in ((0, 1.0), (1, -1.0)):
-            rows += [vends[:, col], k]
-            cols += [k, vends[:, col]]
-            vals += [np.full(m, sign), np.full(m, sign)]
-        rows, cols, vals = (np.concatenate(x) for x in (rows, cols, vals))
-        size = n + 1 + m
-        keep = (rows != 0) & (cols != 0)  # drop the ground row and column
-        M = sp.csc_matrix((vals[keep], (rows[keep] - 1, cols[keep] - 1)), shape=(size - 1,) * 2)
-        rhs = np.zeros(size)
+        L = sp.csr_matrix(
+            (np.concatenate([g, g, -g, -g]),
+             (np.concatenate([a, b, a, b]), np.concatenate([a, b, b, a]))),
+            shape=(n, n),
+        )
+        inject = np.zeros(n)  # current the current sources push into each node
         current = np.array([s.value for s in isrc], dtype=np.float64)
-        np.add.at(rhs, iends[:, 0], -current)
-        np.add.at(rhs, iends[:, 1], current)
-        rhs[n + 1 :] = [s.value for s in vsrc]
+        np.add.at(inject, iends[:, 0], -current)
+        np.add.at(inject, iends[:, 1], current)
+        unk = np.flatnonzero(~fixed)
+        fix = np.flatnonzero(fixed)
+        A = L[unk][:, unk]
+        rhs = inject[unk] - L[unk][:, fix] @ v[fix]
+        i_src = np.zeros(len(vsrc))
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", spla.MatrixRankWarning)
-                x = spla.splu(M).solve(rhs[1:])
+            if unk.size and not loose:
+                # the usual case: an SPD Laplacian, solved like a grid's
+                x, _ = solve_direct(A.tocsr(), rhs, ndim=2)
+            elif unk.size:
+                # voltage sources between nodes no source chain ties to ground: MNA rows
+                pos = np.full(n, -1)
+                pos[unk] = np.arange(unk.size)
+                m = len(loose)
+                rows, cols, vals = [], [], []
+                for j, k in enumerate(loose):
+                    for node, sign in zip(vends[k].tolist(), (1.0, -1.0)):
+                        rows += [pos[node], unk.size + j]
+                        cols += [unk.size + j, pos[node]]
+                        vals += [sign, sign]
+                B = sp.csr_matrix((vals, (rows, cols)), shape=(unk.size + m,) * 2)
+                M = (sp.block_diag([A, sp.csr_matrix((m, m))]) + B).tocsc()
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", spla.MatrixRankWarning)
+                    sol = spla.splu(M).solve(
+                        np.concatenate([rhs, [vsrc[k].value for k in loose]]))
+                x = sol[: unk.size]
+                i_src[loose] = sol[unk.size :]
+            else:
+                x = np.zeros(0)
         except (RuntimeError, spla.MatrixRankWarning):
             raise SingularNetworkError(
                 f"{self.source}: the circuit matrix is singular (a cut of current sources "
@@ -259,8 +322,22 @@ class NetlistNetwork:
             ) from None
         if not np.isfinite(x).all():
             raise SingularNetworkError(f"{self.source}: nodal analysis gave non-finite voltages")
-        v = np.concatenate([[0.0], x[:n]])
-        self._solution = (v, x[n:])
+        v = v.copy()
+        v[unk] = x
+        # currents of the sources fixed from ground: Kirchhoff's law at each fixed
+        # node, leaves first, carries what its resistors and sources draw up the chain
+        with np.errstate(invalid="ignore", over="ignore"):
+            leaving = L @ v - inject
+        for k in loose:
+            p, q = vends[k].tolist()
+            leaving[p] += i_src[k]
+            leaving[q] -= i_src[k]
+        for node, k in reversed(order):
+            sign = 1.0 if node == vends[k, 0] else -1.0
+            i_src[k] = -sign * leaving[node]
+            parent = vends[k, 1] if sign > 0 else vends[k, 0]
+            leaving[parent] += leaving[node]
+        self._solution = (v, i_src)
         return self._solution
 
     def solve(self) -> dict[str, float]:
@@ -419,6 +496,8 @@ class _Builder:
         if x is not None:
             return x
         what = f"{what} {head}"
+        if not tok:
+            self.fail(no, f"expected a number for {what}; got nothing")
         if tok[0] in "{'\"":
             self.fail(no, f"parameter expressions are not supported; expected a number for "
                           f"{what}, got {tok!r}")
@@ -447,8 +526,9 @@ class _Builder:
                               "expected 'Rname node1 node2 value [param=value ...]'")
             warnings.warn(f"{self.source}, line {no}: parameters {' '.join(extra)} of {head} "
                           "ignored", NetlistWarning, stacklevel=4)
-        if not 0 < r < _INF:
-            self.fail(no, f"resistance of {head} must be finite and > 0 ohm; got {toks[3]!r}")
+        if not 0 < r < _INF or 1.0 / r == _INF:
+            self.fail(no, f"resistance of {head} must be finite and > 0 ohm (and its "
+                          f"conductance finite); got {toks[3]!r}")
         self.r_names.append(head)
         self.r_lines.append(no)
         index = self.index
@@ -583,7 +663,8 @@ def read_netlist(path) -> NetlistNetwork:
     starts a comment line, ``;`` and ``$`` (after a blank) an inline
     comment, ``+`` continues the previous line; element and node names are
     case-insensitive (each node keeps its first spelling); ``0`` and
-    ``gnd`` are ground; everything after ``.end`` is ignored.  Numbers take
+    ``gnd`` are ground; everything after ``.end`` is ignored (ngspice
+    itself reads on past ``.end`` and rejects what it cannot parse there).  Numbers take
     the suffixes of :func:`parse_value`.
 
     Examples
