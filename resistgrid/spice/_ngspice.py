@@ -263,8 +263,9 @@ class NgSpice:
     reordering growing about with the square of the node count: about
     0.3-0.6 s at 64^2 nodes, 6-10 s at 128^2, 1.5-2.5 minutes at 256^2, and
     a 32^3 grid does not finish in minutes (resistgrid's direct solve of the
-    same grid: 0.03 s, 0.06 s, 0.7 s here).  Parsing a million-resistor netlist alone
-    takes about 5 s.  Keep grids for ngspice near 128^2 or below.
+    same grid: 0.03 s, 0.06 s, 0.7 s here).  Parsing a million-resistor
+    netlist alone takes about 5 s.  Keep grids for ngspice near 128^2 or
+    below.
 
     Examples
     --------
