@@ -498,9 +498,9 @@ class TwoLinkArm:
         """
         r = check_rects("rects", rects)
         q = self._q(q)
+        margin = _check_margin(margin)
         if r.shape[0] == 0:
             return np.zeros(q.shape[:-1], dtype=bool)
-        margin = _check_margin(margin)
         b, e, t = self.links(q)
         if margin == 0.0:
             hit = segments_hit_rects(b, e, r) | segments_hit_rects(e, t, r)
@@ -582,6 +582,7 @@ class TwoLinkArm:
         ((32, 32), (True, True), True)
         """
         n1, n2 = _check_resolution(resolution)
+        margin = _check_margin(margin)
         obs = check_rects("obstacles", obstacles)
         goals = check_rects("goal", goal)
         q = self.configurations((n1, n2))
