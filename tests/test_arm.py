@@ -254,7 +254,6 @@ def _goal_components(grid):
     """Independent connectivity: 4-connected components of free+goal cells on the torus."""
     ok = (grid.labels == rg.FREE) | (grid.labels == rg.GOAL)
     lab, _ = nd_label(ok)
-    n0, n1 = grid.shape
     # merge labels across the periodic seams
     parent = {i: i for i in range(lab.max() + 1)}
 
