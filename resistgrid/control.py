@@ -91,11 +91,12 @@ def streamline_velocity(grad: npt.ArrayLike, *, speed: float, gain: float | None
     -----
     :math:`v = -\\nabla\\phi\\,\\min(c, s / \\lVert\\nabla\\phi\\rVert)`.
 
+    >>> import numpy as np
     >>> from resistgrid.control import streamline_velocity
-    >>> streamline_velocity([3.0, 4.0], speed=1.0).tolist()
+    >>> np.round(streamline_velocity([3.0, 4.0], speed=1.0), 12).tolist()
     [-0.6, -0.8]
-    >>> streamline_velocity([3.0, 4.0], speed=1.0, gain=0.1).tolist()
-    [-0.30000000000000004, -0.4]
+    >>> np.round(streamline_velocity([3.0, 4.0], speed=1.0, gain=0.1), 12).tolist()
+    [-0.3, -0.4]
     """
     g = np.asarray(grad, dtype=np.float64)
     n = np.linalg.norm(g, axis=-1, keepdims=True)
@@ -523,7 +524,7 @@ def simulate(
     >>> from resistgrid.arm import problem_a
     >>> from resistgrid.control import simulate
     >>> p = problem_a()
-    >>> f = rg.solve(p.cspace(48), k=0.98)
+    >>> f = rg.solve(p.cspace(96), k=0.98)
     >>> run = simulate(p.arm, f, p.control_start, obstacles=p.obstacles,
     ...                unexpected=p.unexpected)
     >>> run.status, len(run.contacts) > 0
