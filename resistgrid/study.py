@@ -60,7 +60,9 @@ __all__ = [
     "SweepInterrupted",
     "Trial",
     "findings",
+    "choose_starts",
     "first_below",
+    "is_deterministic",
     "least_passing",
     "monte_carlo",
     "parameter_points",
@@ -197,7 +199,16 @@ def _map_key(name: str) -> int:
     return zlib.crc32(name.encode("utf-8"))
 
 
-def _choose_starts(grid: Grid, n: int, *, seed: int, name: str) -> np.ndarray:
+def choose_starts(grid: Grid, n: int, *, seed: int = 0, name: str = "map") -> np.ndarray:
+    """The seeded start cells a sweep uses on a map: ``n`` goal-connected free cells.
+
+    They depend only on ``(seed, name)`` and the map, so a single trial can
+    be rerun (:func:`reference`, :func:`run_trial`) on the starts of a sweep.
+
+    >>> import resistgrid as rg
+    >>> rg.study.choose_starts(rg.gallery.room(6), 3, seed=0, name="room").shape
+    (3, 2)
+    """
     cells = np.argwhere(_goal_connected(grid))
     if len(cells) == 0:
         raise GridError(f"map {name!r}: no free cell is connected to a goal")
@@ -915,6 +926,19 @@ def parameter_points(params) -> list[dict]:
     return points
 
 
+def is_deterministic(point: Mapping) -> bool:
+    """Whether a parameter point draws no random numbers (its trials are all equal).
+
+    >>> import resistgrid as rg
+    >>> rg.study.is_deterministic({"adc_bits": 8}), rg.study.is_deterministic({"noise": 1e-3})
+    (True, False)
+    """
+    return all(float(point.get(n, 0.0)) == 0.0 for n in _RANDOM_PARAMS)
+
+
+_RANDOM_PARAMS = ("tolerance", "rail_offset", "source_offset", "noise", "comparator_offset")
+
+
 def _row_key(row: Mapping) -> tuple:
     return (row["map"], int(row["trial"]), int(row["seed"]), row["follower"],
             int(row["n_starts"]), *(row[n] for n in DEFAULTS))
@@ -941,10 +965,13 @@ def _iter_chunk(name: str, grid: Grid, starts: np.ndarray, point: dict, trials: 
                 seed: int, follower: str):
     """Rows of the trials of one map at one parameter point, one at a time."""
     ref = _cached_reference(name, grid, starts, point["k"], follower)
+    metrics = None
     for t in trials:
-        res = run_trial(ref, point, trial=t, seed=seed)
+        # a point without random draws gives the same trial for every index
+        if metrics is None or not is_deterministic(point):
+            metrics = run_trial(ref, point, trial=t, seed=seed).metrics
         yield {"map": name, "trial": int(t), "seed": int(seed), "follower": follower,
-               "n_starts": len(starts), **point, **res.metrics}
+               "n_starts": len(starts), **point, **metrics}
 
 
 def _run_chunk(*args) -> list[dict]:
@@ -1032,7 +1059,9 @@ def monte_carlo(
 
     Notes
     -----
-    Work shared between trials: one reference per map and ``k`` (the ideal
+    Work shared between trials: a parameter point without random draws
+    (:func:`is_deterministic`) is computed once and its row repeated for
+    every trial index; one reference per map and ``k`` (the ideal
     fields, their LU factorisations, the ideal walks), reused by every trial;
     trials that change only voltages (offsets, noise, ADC, comparators)
     reuse the ideal factorisation; relaxations run to convergence start from
@@ -1048,7 +1077,7 @@ def monte_carlo(
     >>> res.adc_bits.tolist(), [round(s, 1) for s in res.success_rate.tolist()]
     ([4, 12], [0.3, 1.0])
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     check_choice("follower", follower, FOLLOWERS)
     if isinstance(trials, bool) or int(trials) != trials or int(trials) < 1:
@@ -1063,7 +1092,7 @@ def monte_carlo(
                 raise GridError(f"starts has no entry for map {name!r}")
             cells = np.asarray(starts[name], dtype=np.int64).reshape(-1, g.ndim)
         else:
-            cells = _choose_starts(g, starts, seed=seed, name=name)
+            cells = choose_starts(g, starts, seed=seed, name=name)
         start_cells[name] = cells
 
     done: dict[tuple, dict] = {}
@@ -1147,6 +1176,11 @@ def monte_carlo(
 
 # -- findings ----------------------------------------------------------------------
 
+#: A mean within this of the level counts as at the level (a mean of equal
+#: rates is not always bitwise that rate).
+_ROUNDING = 1e-9
+
+
 def first_below(res: StudyResults, x: str, *, metric: str = "success_rate",
                 level: float = 0.99, by: str = "map") -> dict:
     """Per group, the smallest ``x`` at which the mean ``metric`` is below ``level``.
@@ -1158,7 +1192,7 @@ def first_below(res: StudyResults, x: str, *, metric: str = "success_rate",
     for g in dict.fromkeys(s[by].tolist()):
         sel = s[by] == g
         xs, m = s[x][sel].astype(float), s["mean"][sel]
-        below = xs[m < level]
+        below = xs[m < level - _ROUNDING]
         out[g] = float(below.min()) if below.size else math.inf
     return out
 
@@ -1176,7 +1210,7 @@ def least_passing(res: StudyResults, x: str, *, metric: str = "success_rate",
         xs, m = s[x][sel].astype(float), s["mean"][sel]
         order = np.argsort(xs)
         xs, m = xs[order], m[order]
-        fails = np.flatnonzero(m < level)
+        fails = np.flatnonzero(m < level - _ROUNDING)
         if fails.size == 0:
             out[g] = float(xs[0])
         elif fails[-1] == xs.size - 1:

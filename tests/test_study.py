@@ -124,6 +124,23 @@ def test_sweeps_are_deterministic_and_order_free(trap):
     assert not np.array_equal(a.potential_rmse, c.potential_rmse)
 
 
+def test_points_without_random_draws_are_computed_once(trap, monkeypatch):
+    calls = []
+    real = study.run_trial
+
+    def counting(*args, **kwargs):
+        calls.append(args[1]["adc_bits"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(study, "run_trial", counting)
+    res = study.monte_carlo({"trap": trap}, [{"adc_bits": [6, 10]}, {"adc_bits": 8,
+                            "noise": 1e-3}], trials=3, starts=5)
+    assert sorted(calls) == [6, 8, 8, 8, 10]
+    det = res.select(adc_bits=6)
+    assert det.trial.tolist() == [0, 1, 2] and len(set(det.potential_rmse.tolist())) == 1
+    assert len(set(res.select(adc_bits=8).potential_rmse.tolist())) == 3
+
+
 def test_csv_round_trip_is_exact(trap, tmp_path):
     res = study.monte_carlo({"trap": trap}, {"tolerance": [0.3], "k": [1.0, 0.5]}, trials=2,
                             starts=4)
@@ -216,6 +233,10 @@ def test_summary_first_below_and_least_passing():
     assert study.least_passing(bits, "adc_bits", level=0.96) == {"m": 8.0}
     assert study.least_passing(table([{"adc_bits": 4, "success_rate": 0.5}]),
                                "adc_bits") == {"m": np.inf}
+    # a mean of three 0.99 is 0.98999...: still at the level
+    at = table([{"adc_bits": 8, "trial": t, "success_rate": 0.99} for t in range(3)])
+    assert study.least_passing(at, "adc_bits") == {"m": 8.0}
+    assert study.first_below(at, "adc_bits") == {"m": np.inf}
 
 
 def test_findings_table_on_a_gallery_map():

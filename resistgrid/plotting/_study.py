@@ -44,17 +44,22 @@ def plot_sweep(results, *, x: str = "tolerance", y: str = "success_rate", by: st
         Logarithmic x axis (default: for ``tolerance``, ``noise`` and the
         offsets, whose sweeps span decades).
     label : str, optional
-        Prefix of the legend entries (handy when several calls share ``ax``).
+        Legend entry (the prefix of each entry when there are several
+        groups); handy when several calls share ``ax``.
     """
     ax = new_axes(ax, figsize=(6.4, 4.2))
     s = results.summary((by, x), y)
-    for g in dict.fromkeys(s[by].tolist()):
+    groups = list(dict.fromkeys(s[by].tolist()))
+    for g in groups:
         sel = s[by] == g
         xs = s[x][sel].astype(float)
         order = np.argsort(xs)
         xs = xs[order]
         mean, lo, hi = s["mean"][sel][order], s["lo"][sel][order], s["hi"][sel][order]
-        name = f"{label}: {g}" if label else str(g)
+        if label:
+            name = label if len(groups) == 1 else f"{label}: {g}"
+        else:
+            name = str(g)
         (line,) = ax.plot(xs, mean, marker="o", ms=4, label=name, **kwargs)
         ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
     if logx is None:
