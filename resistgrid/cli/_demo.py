@@ -125,7 +125,7 @@ def build_demo(out, *, resolution: int = 128, progress: bool | None = None) -> d
     summary: dict = {"resolution": n, "figures": []}
 
     def save(axes, name):
-        save_figure(axes[0], out / name)
+        save_figure(axes[0], out / name, dpi=100)
         summary["figures"].append(name)
 
     def trace(field, starts):

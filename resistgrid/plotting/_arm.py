@@ -42,8 +42,10 @@ def arm_axes(axes=None, *, figsize=(11.5, 6.0)):
     from ._core import _plt
 
     plt = _plt()
-    _, axes = plt.subplots(1, 2, figsize=figsize, layout="constrained",
-                             gridspec_kw={"width_ratios": [1, 1.08]})
+    # a fixed layout (room for the legends below and a colour bar on the right):
+    # constrained layout would cost a second or more per figure
+    fig, axes = plt.subplots(1, 2, figsize=figsize, gridspec_kw={"width_ratios": [1, 1.08]})
+    fig.subplots_adjust(left=0.06, right=0.97, bottom=0.2, top=0.89, wspace=0.22)
     return np.asarray(axes, dtype=object)
 
 
@@ -126,11 +128,15 @@ def draw_cspace(ax, grid, *, field=None, potential=False, contours=False, colorb
     ext = (-np.pi, np.pi, -np.pi, np.pi)
     handles = []
     if potential and field is not None:
-        phi = np.where(labels == FREE, field.phi, np.nan)
-        im = ax.imshow(phi.T, origin="lower", extent=ext, cmap="viridis",
+        # log10(V_high - phi): the far field of a Dirichlet-heavy potential, which
+        # crowds at the high rail, stays visible
+        gap = float(field.high) - np.asarray(field.phi)
+        ok = (labels == FREE) & (gap > 0)
+        shown = np.where(ok, np.log10(np.where(ok, gap, 1.0)), np.nan)
+        im = ax.imshow(shown.T, origin="lower", extent=ext, cmap="viridis_r",
                        interpolation="nearest", aspect="auto")
         if colorbar:
-            ax.figure.colorbar(im, ax=ax, label=r"potential $\phi$ (V)", shrink=0.85)
+            ax.figure.colorbar(im, ax=ax, label=r"$\log_{10}(V_{high} - \phi)$", shrink=0.85)
     if highlight is not None:
         hl = np.where(np.asarray(highlight, bool), 1.0, np.nan)
         ax.imshow(hl.T, origin="lower", extent=ext, interpolation="nearest", aspect="auto",
@@ -316,7 +322,8 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
 
     if axes is None:
         plt = _plt()
-        _, axes = plt.subplots(1, 2, figsize=(11, 5), layout="constrained")
+        fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+        fig.subplots_adjust(left=0.07, right=0.97, bottom=0.11, top=0.88, wspace=0.25)
     ax_w, ax_j = axes
     if arm is not None:
         draw_arm(ax_w, arm, event.q, colour="0.2")
@@ -389,12 +396,9 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
 def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(), goals=(),
                     trajectory=None, rerun=None, title=None):
     """The c-space after a map update: new obstacle cells circled (figure 19)."""
-    from ._core import _plt
 
     if axes is None:
-        plt = _plt()
-        _, axes = plt.subplots(1, 2, figsize=(11.5, 6.0), layout="constrained",
-                                 gridspec_kw={"width_ratios": [1, 1.08]})
+        axes = arm_axes()
     ax_w, ax_c = axes
     if arm is not None:
         draw_workspace(ax_w, arm, obstacles=obstacles, goals=goals, unexpected=unexpected)
