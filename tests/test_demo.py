@@ -1,0 +1,62 @@
+"""``resistgrid demo``: the paper's two-link arm figures, end to end."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from resistgrid.cli import main
+
+FIGURES = [
+    "fig01_problem_a_spaces.png", "fig01b_problem_a_potential.png",
+    "fig02_streamlines_k1.png", "fig03_streamlines_k0.png", "fig04_streamlines_k0.5.png",
+    "fig05_single_start_k0.99.png", "fig06_single_start_k0.5.png",
+    "fig07_single_start_k0.01.png", "fig08_two_goals_path1.png", "fig09_two_goals_path2.png",
+    "fig10_two_goals_path3.png", "fig11_problem_b_path.png", "fig12_problem_b_no_path_1.png",
+    "fig13_problem_b_no_path_2.png", "fig14_contact_forces.png", "fig15_control_free.png",
+    "fig16_control_unexpected.png", "fig17_chair_free.png", "fig18_chair_unexpected.png",
+    "fig19_map_update.png",
+]
+
+
+@pytest.mark.slow
+def test_demo_writes_the_figures_and_a_consistent_summary(tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--resolution", "96"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""  # no progress bar when stderr is not a terminal
+    assert "map update" in captured.out and "Problem B" in captured.out
+    for name in FIGURES:
+        with Image.open(out / name) as im:
+            assert im.format == "PNG" and im.size[0] > 800
+    s = json.loads((out / "summary.json").read_text())
+    assert sorted(s["figures"]) == sorted(FIGURES)
+    for k in ("k=1", "k=0", "k=0.5"):
+        assert set(s["streamlines"][k]["statuses"]) == {"reached"}
+    # the Neumann field grazes the obstacle, the Dirichlet field keeps clear of it
+    assert s["streamlines"]["k=0"]["min_clearance_m"] < s["streamlines"]["k=1"][
+        "min_clearance_m"]
+    assert s["single_start"]["k=0.01"]["min_clearance_m"] < s["single_start"]["k=0.99"][
+        "min_clearance_m"]
+    assert {e["goal"] for e in s["two_goals"]} == {0, 1}  # both goals are used
+    assert [e["status"] for e in s["problem_b"]] == ["reached", "no_path", "no_path"]
+    assert all(e["phi"] == pytest.approx(1.0, abs=1e-9)
+               for e in s["problem_b"] if e["status"] == "no_path")
+    for name in ("A_free", "A_unexpected", "chair_free", "chair_unexpected"):
+        assert s["control"][name]["status"] == "reached"
+    assert s["control"]["A_unexpected"]["contact_steps"] > 0
+    assert s["control"]["chair_unexpected"]["links_touched"] == [2]
+    m = s["map_update"]
+    assert m["new_cells"] > 0 and m["max_difference"] < 1e-8
+    assert m["warm_iterations"] <= m["cold_iterations"]
+    assert m["rerun"]["status"] == "reached"
+
+
+def test_demo_rejects_a_bad_resolution(tmp_path, capsys):
+    out = tmp_path / "nothing"
+    assert main(["demo", "--out", str(out), "--resolution", "8"]) == 2
+    assert "resolution" in capsys.readouterr().err
+    assert not out.exists()
