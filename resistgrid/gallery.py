@@ -131,3 +131,32 @@ def maze(cells: int = 20, *, corridor: int = 1, seed: int = 0) -> Grid:
         stack.append((nr, nc))
     labels[1, 1] = GOAL
     return Grid(labels)
+
+
+def problem_a(*, two_goals: bool = False):
+    """Problem A of Connolly & Grupen (1992), the two-link arm: see
+    :func:`resistgrid.arm.problem_a`.
+
+    >>> import resistgrid as rg
+    >>> rg.gallery.problem_a().name
+    'A'
+    """
+    from .arm import problem_a as _problem_a
+
+    return _problem_a(two_goals=two_goals)
+
+
+def problem_b():
+    """Problem B of Connolly & Grupen (1992), two goals and starts with no path: see
+    :func:`resistgrid.arm.problem_b`.
+
+    >>> import resistgrid as rg
+    >>> len(rg.gallery.problem_b().no_path_starts)
+    2
+    """
+    from .arm import problem_b as _problem_b
+
+    return _problem_b()
+
+
+__all__ += ["problem_a", "problem_b"]
