@@ -744,7 +744,7 @@ def problem_b() -> ArmProblem:
         arm=TwoLinkArm(1.0, 1.0),
         obstacles=((0.2, 0.3, 1.6, 0.5), (-1.6, 0.3, -0.2, 0.5)),
         goals=((-1.3, -1.1, -0.9, -0.7), (0.9, -1.1, 1.3, -0.7)),
-        starts=((-1.2, 1.2), (0.1, -1.0)),
+        starts=((-0.6, -2.8), (-2.2, 2.8)),
         no_path_starts=((np.pi / 2, 0.7), (1.45, -1.2)),
         unexpected=(),
         control_start=None,

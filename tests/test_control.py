@@ -156,6 +156,19 @@ def test_control_without_a_reaction_gets_stuck(problem_a_field):
     assert _collision_free(p.arm, run.q, p.all_obstacles)
 
 
+def test_admittance_control_reacts_to_contact_and_never_penetrates(problem_a_field):
+    p, f = problem_a_field
+    run = simulate(p.arm, f, p.control_start, obstacles=p.obstacles,
+                   unexpected=p.unexpected, mode="admittance", admittance=0.02, t_max=20.0)
+    assert run.status in ("reached", "stuck")
+    assert len(run.contacts) > 0
+    assert _collision_free(p.arm, run.q, p.all_obstacles)
+    for ev in run.contacts:  # V = V0 + A tau, speed-limited
+        v = ev.v_command + 0.02 * ev.torque
+        v = v * min(1.0, 0.6 / np.linalg.norm(v))
+        np.testing.assert_allclose(ev.v_follow, v, atol=1e-12)
+
+
 @pytest.mark.parametrize("k", [0.98, 0.0])
 def test_problem_b_no_path_starts_are_reported(k):
     p = problem_b()
