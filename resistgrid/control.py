@@ -505,9 +505,10 @@ def simulate(
     streamline motion as soon as one is clear.  Within one contact episode
     (until ``release`` seconds of free motion) the search keeps the
     direction along the equipotential it started with, and a search
-    direction that would push into the contact is replaced by its sliding
-    part (the component tangent to the contact in joint space), so the arm
-    does not dither in a concave pocket of the unexpected obstacle; an
+    direction that would push into the contact, or only graze it, gets a
+    separating part of a quarter of the speed along the joint-space contact
+    normal :math:`J_p^T n`, so that the arm slides along the obstacle rather
+    than dithering in a concave pocket of it; an
     episode that makes no progress for a quarter of ``stall_time`` searches
     the other way (twice at most).
 
@@ -539,6 +540,7 @@ def simulate(
     dt = _check_positive("dt", dt)
     t_max = _check_positive("t_max", t_max)
     stall_time = _check_positive("stall_time", stall_time)
+    release = _check_positive("release", release)
     if gain is not None:
         gain = _check_positive("gain", gain)
     stiffness = _check_positive("stiffness", stiffness)
