@@ -1,4 +1,4 @@
-"""Figures of robot paths."""
+"""Figures of robot paths and of obstacle surface normals."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from ._core import _slice2d, new_axes, plot_field, plot_labels
 
-__all__ = ["plot_path", "plot_paths"]
+__all__ = ["plot_normals", "plot_path", "plot_paths"]
 
 
 def _segments(points: np.ndarray, shape, periodic):
@@ -72,3 +72,34 @@ def plot_path(path, ax=None, **kwargs):
         kwargs["title"] = (f"{path.method} ({path.representation}): {path.status}, "
                            f"length {path.length:.1f} cells")
     return plot_paths([path], ax=ax, **kwargs)
+
+
+def plot_normals(normals, ax=None, *, title: str | None = None, every: int = 1):
+    """Arrows of the outward surface normals over the obstacles (2-D, or the
+    middle slice of an n-D grid); returns the Axes."""
+    ax = new_axes(ax)
+    grid = normals.grid
+    cells = np.asarray(normals.cells)
+    vec = np.asarray(normals.normals)
+    if grid.ndim == 1:
+        raise ValueError("plot_normals draws 2-D or higher grids; got a 1-D grid")
+    labels = grid.labels
+    if grid.ndim > 2:
+        lead = tuple(n // 2 for n in grid.shape[:-2])
+        keep = (cells[:, :-2] == np.array(lead)).all(axis=1)
+        cells, vec = cells[keep], vec[keep]
+        labels = labels[lead]
+    plot_labels(labels, ax)
+    cells, vec = cells[::every], vec[::every]
+    ok = np.isfinite(vec).all(axis=1)
+    # quiver in (x = column, y = row) with rows growing downwards
+    ax.quiver(cells[ok, -1], cells[ok, -2], vec[ok, -1], -vec[ok, -2], color="tab:red",
+              angles="xy", scale_units="xy", scale=0.6, width=0.004)
+    ax.set_xlim(-0.5, labels.shape[1] - 0.5)
+    ax.set_ylim(labels.shape[0] - 0.5, -0.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("column (axis 1)")
+    ax.set_ylabel("row (axis 0)")
+    extra = " (middle slice)" if grid.ndim > 2 else ""
+    ax.set_title(title or f"outward surface normals from the Dirichlet gradient{extra}")
+    return ax
