@@ -376,3 +376,44 @@ def test_cli_sweep_and_findings(trap, tmp_path, capsys):
     assert md.read_text().startswith("| map | potential |")
     assert main(["study", "sweep", str(grid_file), "--param", "tolerence=1"]) == 2
     assert "unknown study parameter" in capsys.readouterr().err
+
+
+def test_a_real_sigint_stops_the_cli_cleanly_and_the_sweep_resumes(trap, tmp_path):
+    """SIGINT delivered by the OS mid-sweep: exit status 130, one line on stderr,
+    the finished trials saved; running the command again completes the sweep."""
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    grid_file = tmp_path / "trap.npy"
+    np.save(grid_file, trap.labels)
+    out = tmp_path / "sweep.csv"
+    argv = ["study", "sweep", str(grid_file), "--param", "tolerance=0.5,1,2", "--trials", "3",
+            "--starts", "4", "--results", str(out)]
+    script = textwrap.dedent(f"""
+        import os, signal, sys
+        from resistgrid import study
+        from resistgrid.cli import main
+        real, calls = study.run_trial, []
+        def run_trial(*args, **kwargs):
+            calls.append(1)
+            if len(calls) == 5:
+                os.kill(os.getpid(), signal.SIGINT)
+            return real(*args, **kwargs)
+        study.run_trial = run_trial
+        sys.exit(main({argv!r}))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    assert proc.returncode == 130, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "sweep interrupted" in lines[0] and "resume" in lines[0]
+    saved = study.StudyResults.read_csv(out)
+    assert 4 <= len(saved) < 9
+    from resistgrid.cli import main
+
+    assert main(argv) == 0
+    assert_same(study.StudyResults.read_csv(out),
+                study.monte_carlo({"trap": trap}, {"tolerance": [0.5, 1, 2]}, trials=3,
+                                  starts=4))
