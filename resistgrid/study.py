@@ -381,6 +381,30 @@ def reference(grid: Grid, starts, *, k: float = 1.0, name: str = "map",
               follower: str = "steepest") -> MapReference:
     """The ideal computation of ``grid`` that a study's trials are scored against.
 
+    Parameters
+    ----------
+    grid : Grid
+        A map with a goal (:func:`prepare_map`).
+    starts : (n, ndim) array of cells
+        Start cells of the walks (:func:`choose_starts`).
+    k : float in [0, 1], keyword-only
+        Weight of the Dirichlet circuit.
+    name : str, keyword-only
+        The map's name: it seeds the trials.
+    follower : {"steepest", "current", "streamline"}, keyword-only
+
+    Returns
+    -------
+    MapReference
+
+    Notes
+    -----
+    The ideal potential is the float64 direct solve of the nominal circuit.
+    For ``k == 1`` the exact ordering and gradient directions come from the
+    precision-robust :math:`\\log u` (:func:`resistgrid.solve_robust`), so the
+    reference walks reach the goal even where the float64 potential is flat;
+    for blends they come from the float64 blend.
+
     Examples
     --------
     >>> import resistgrid as rg
@@ -996,8 +1020,8 @@ def _client(client):
 
 
 def monte_carlo(
-    maps,
-    params=None,
+    maps: Grid | str | PathLike | Sequence | Mapping,
+    params: Mapping | Sequence[Mapping] | None = None,
     *,
     trials: int = 10,
     seed: int = 0,
@@ -1185,7 +1209,26 @@ def first_below(res: StudyResults, x: str, *, metric: str = "success_rate",
                 level: float = 0.99, by: str = "map") -> dict:
     """Per group, the smallest ``x`` at which the mean ``metric`` is below ``level``.
 
-    Returns ``{group: value}``; ``inf`` where the mean never drops below.
+    Parameters
+    ----------
+    res : StudyResults
+    x : str
+        The swept parameter (e.g. ``"tolerance"``).
+    metric, level, by : keyword-only
+        The metric, the level it must keep and the grouping column.
+
+    Returns
+    -------
+    dict
+        ``{group: value}``; ``inf`` where the mean never drops below.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> res = rg.study.monte_carlo({"room": rg.gallery.room(10)},
+    ...                            {"adc_bits": [2, 4, 8]}, trials=1, starts=10)
+    >>> rg.study.first_below(res, "adc_bits"), rg.study.least_passing(res, "adc_bits")
+    ({'room': 2.0}, {'room': 8.0})
     """
     s = res.summary((by, x), metric)
     out = {}
@@ -1201,7 +1244,8 @@ def least_passing(res: StudyResults, x: str, *, metric: str = "success_rate",
                   level: float = 0.99, by: str = "map") -> dict:
     """Per group, the smallest ``x`` from which the mean ``metric`` stays >= ``level``.
 
-    Returns ``{group: value}``; ``inf`` where even the largest ``x`` fails.
+    The arguments are those of :func:`first_below`.  Returns ``{group: value}``;
+    ``inf`` where even the largest ``x`` fails.
     """
     s = res.summary((by, x), metric)
     out = {}
