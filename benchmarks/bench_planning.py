@@ -1,0 +1,333 @@
+"""Planning on real maps: precision of the three potential forms, MovingAI
+scenarios against Dijkstra, clearance against k, surface-normal accuracy and
+streamline speed.
+
+Run ``python benchmarks/bench_planning.py`` (a few minutes on one core); it
+prints markdown tables.  ``--quick`` runs the small maps only, ``--big`` adds
+the 1006x1674 nav2 warehouse map, ``--queries`` sets the scenario sample.
+
+Fair comparison with the MovingAI optimal lengths: those are shortest
+8-connected paths (diagonal steps cost sqrt 2, no corner cutting).  A
+streamline is a continuous curve, so its Euclidean length may be *shorter*
+than the octile optimum (any-angle paths beat octile ones by up to ~8 %); the
+ratio streamline/octile is reported as it is.  The resistor network itself is
+4-connected, so the discrete current read-out is also compared with the
+4-connected shortest path (Dijkstra on the network's graph), where a ratio of
+1 is the best possible.  Dijkstra runs in the same process on the same
+graphs (scipy.sparse.csgraph, single source, all distances) and its 8-connected
+lengths are checked against the .scen file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+import scipy.sparse as sp
+from scipy import ndimage
+from scipy.sparse.csgraph import dijkstra
+
+import resistgrid as rg
+from resistgrid.paths import Planner, goal_connected, valid_cells
+
+ROOT = Path(__file__).resolve().parents[1]
+MAPS = Path(os.environ.get("RESISTGRID_MAPS", ROOT.parent / "shared" / "maps"))
+MOVINGAI = ["maze-32-32-2", "room-32-32-4", "random-32-32-10", "room-64-64-8", "arena",
+            "den312d", "warehouse-10-20-10-2-1", "den011d", "Boston_0_256", "Berlin_1_256",
+            "8room_000", "AR0011SR", "maze512-4-0", "random512-10-0"]
+ROS = ["lse_arena/lse_arena.yaml", "turtlebot3_world/map.yaml",
+       "turtlebot3_house/turtlebot3_house.yaml", "nav2_depot/depot.yaml",
+       "willow_garage/willow-full.yaml"]
+SCEN = {"arena": "arena.map.scen", "den312d": "den312d.map.scen",
+        "den011d": "den011d.map.scen", "Boston_0_256": "Boston_0_256.map.scen",
+        "8room_000": "8room_000.map.scen", "AR0011SR": "AR0011SR.map.scen",
+        "maze512-4-0": "maze512-4-0.map.scen", "random512-10-0": "random512-10-0.map.scen",
+        "random-32-32-10": "random-32-32-10-random-1.scen"}
+
+
+def progress(it, **kw):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover
+        return it
+    return tqdm(it, disable=not sys.stderr.isatty(), leave=False, **kw)
+
+
+def table(head, rows):
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def goal_near_centre(grid):
+    """The free cell of the largest 4-connected free region nearest the centre."""
+    lab, _ = ndimage.label(grid.free)
+    big = np.bincount(lab[lab > 0]).argmax()
+    cells = np.argwhere(lab == big)
+    centre = (np.array(grid.shape) - 1) / 2
+    return tuple(int(v) for v in cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])
+
+
+def timed(fn, *a, **kw):
+    t0 = time.perf_counter()
+    out = fn(*a, **kw)
+    return out, time.perf_counter() - t0
+
+
+# ---------------------------------------------------------------------------
+# A. the valid-cell fraction of the three forms
+# ---------------------------------------------------------------------------
+def precision_row(name, grid, *, sample, rng):
+    grid = grid.with_goals([goal_near_centre(grid)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        f_auto, t_auto = timed(rg.solve, grid)
+        direct = rg.solvers.choose_method(f_auto.network.n_unknowns, grid.ndim) == "direct"
+        f, t_phi = (f_auto, t_auto) if direct else timed(rg.solve, grid, method="direct")
+        u, t_u = timed(rg.solve, grid, method="direct", high=0.0, low=1.0)
+    r, t_r = timed(rg.solve_robust, grid)
+    conn = np.argwhere(goal_connected(r.network))
+    starts = conn if len(conn) <= sample else conn[rng.choice(len(conn), sample, replace=False)]
+    vals = []
+    for fld in (f, u, r):
+        vals.append(float(valid_cells(fld, starts, robust=False).mean()))
+    fin = np.isfinite(r.log_u) & (r.grid.labels == rg.FREE)
+    return [name, "x".join(map(str, grid.shape)), len(conn),
+            "all" if len(conn) <= sample else len(starts),
+            f"{vals[0]:.3f}", f"{vals[1]:.3f}", f"{vals[2]:.3f}",
+            f"{r.log10_u[fin].min():.0f}", r.levels,
+            f"{t_auto:.2f} ({f_auto.method})", f"{t_phi:.2f}", f"{t_u:.2f}", f"{t_r:.2f}",
+            f"{t_r / t_auto:.1f}"]
+
+
+def part_precision(args, rng):
+    rows = []
+    names = MOVINGAI[:4] if args.quick else MOVINGAI
+    for name in progress(names, desc="precision"):
+        grid = rg.load_map(MAPS / "movingai" / f"{name}.map")
+        rows.append(precision_row(name, grid, sample=args.sample, rng=rng))
+        print("  ", rows[-1], file=sys.stderr, flush=True)
+    ros = [] if args.quick else list(ROS)
+    if args.big:
+        ros.append("nav2_warehouse/warehouse.yaml")
+    for rel in ros:
+        grid = rg.load_map(MAPS / "ros" / rel)
+        rows.append(precision_row("ros/" + rel.split("/")[0], grid, sample=args.sample, rng=rng))
+        print("  ", rows[-1], file=sys.stderr, flush=True)
+    for cells in ([40] if args.quick else [80, 160]):
+        g = rg.gallery.maze(cells, seed=0)
+        rows.append(precision_row(f"gallery maze({cells}), 1-cell corridors", g,
+                                  sample=args.sample, rng=rng))
+        print("  ", rows[-1], file=sys.stderr, flush=True)
+    print("\n### Valid-cell fraction (non-zero descent and the streamline reaches the goal)\n")
+    print("Goal: the free cell of the largest region nearest the map centre. phi: the plain "
+          "Dirichlet potential (float64, sparse direct solve); u: the complementary form "
+          "solved directly (goal 1 V, obstacles 0 V); robust: ln u by the level scheme "
+          "(`rg.solve_robust`). Times in seconds; 'plain' is `rg.solve` with method='auto'.\n")
+    print(table(["map", "shape", "connected cells", "starts", "phi", "u", "robust",
+                 "min log10 u", "levels", "plain solve", "phi direct", "u direct",
+                 "robust solve",
+                 "robust/plain"], rows))
+
+
+# ---------------------------------------------------------------------------
+# B. MovingAI scenarios against Dijkstra
+# ---------------------------------------------------------------------------
+def grid_graph(free, *, diagonal):
+    """4- or 8-connected graph of the free cells (8: sqrt 2 diagonals, no corner cutting)."""
+    h, w = free.shape
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols, vals = [], [], []
+
+    def add(a, b, m, cost):
+        rows.append(a[m])
+        cols.append(b[m])
+        vals.append(np.full(int(m.sum()), cost))
+
+    add(idx[:, :-1], idx[:, 1:], free[:, :-1] & free[:, 1:], 1.0)
+    add(idx[:-1, :], idx[1:, :], free[:-1, :] & free[1:, :], 1.0)
+    if diagonal:
+        ok = free[:-1, :-1] & free[1:, 1:] & free[:-1, 1:] & free[1:, :-1]
+        add(idx[:-1, :-1], idx[1:, 1:], ok, np.sqrt(2))
+        add(idx[:-1, 1:], idx[1:, :-1], ok, np.sqrt(2))
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    v = np.concatenate(vals)
+    return sp.coo_matrix((v, (r, c)), shape=(h * w, h * w)).tocsr()
+
+
+def part_scenarios(args, rng):
+    rows = []
+    names = [n for n in MOVINGAI if n in SCEN]
+    if args.quick:
+        names = [n for n in names if n in ("random-32-32-10", "arena", "den312d")]
+    for name in progress(names, desc="scenarios"):
+        grid = rg.load_map(MAPS / "movingai" / f"{name}.map")
+        scen = rg.load_scenarios(MAPS / "movingai" / SCEN[name])
+        nq = args.queries if grid.size <= 100_000 else args.big_queries
+        pick = np.unique(np.linspace(0, len(scen) - 1, nq).round().astype(int))
+        queries = [scen[i] for i in pick]
+        g8 = grid_graph(grid.free, diagonal=True)
+        g4 = grid_graph(grid.free, diagonal=False)
+        t0 = time.perf_counter()
+        d8_ok, d4 = 0, []
+        for q in queries:
+            s = np.ravel_multi_index(q.start, grid.shape)
+            g = np.ravel_multi_index(q.goal, grid.shape)
+            dist8 = dijkstra(g8, directed=False, indices=s)
+            d8_ok += abs(dist8[g] - q.optimal_length) < 1e-3
+            d4.append(dijkstra(g4, directed=False, indices=s)[g])
+        t_dij = (time.perf_counter() - t0) / (2 * len(queries))
+        row_base = [name, "x".join(map(str, grid.shape)), len(queries)]
+        rows.append(row_base + ["Dijkstra (csgraph, 8-conn.)", f"{d8_ok}/{len(queries)}",
+                                "1.000 (octile)", "-", "-", f"{t_dij * 1e3:.1f}"])
+        for label, kw in (("Dirichlet (robust)", {"bc": "dirichlet"}),
+                          ("Neumann (start as source)", {"bc": "neumann"}),
+                          ("k = 0.5", {"k": 0.5})):
+            planner, t_init = timed(Planner, grid, **kw)
+            ok, ratio, ratio4, times = 0, [], [], []
+            for q, opt4 in zip(queries, d4):
+                t0 = time.perf_counter()
+                p = planner.plan(q.start, [q.goal])
+                times.append(time.perf_counter() - t0)
+                if p.reached:
+                    ok += 1
+                    ratio.append(p.length / q.optimal_length)
+                    c = planner.plan(q.start, [q.goal], method="current")
+                    if c.reached and opt4 > 0:
+                        ratio4.append(c.length / opt4)
+            rows.append(row_base + [label, f"{ok}/{len(queries)}",
+                                    f"{np.mean(ratio):.3f}" if ratio else "-",
+                                    f"{np.mean(ratio4):.3f}" if ratio4 else "-",
+                                    f"{t_init:.2f}", f"{np.mean(times) * 1e3:.0f}"])
+            print("  ", rows[-1], file=sys.stderr, flush=True)
+    print("\n### MovingAI scenarios: harmonic planning beside Dijkstra\n")
+    print("Queries spread evenly over each .scen file (all buckets). 'streamline/octile': "
+          "mean Euclidean streamline length over the .scen optimal (8-connected, sqrt 2 "
+          "diagonals, no corner cutting); below 1 is possible for a continuous path. "
+          "'current/4-conn.': the discrete largest-current read-out over the 4-connected "
+          "shortest path (the network's own graph; >= 1). 'init' is the one-off "
+          "factorisation of the map's circuit (s); 'per query' includes driving the goal "
+          "(and start), the level scheme where needed and the streamline (ms). Dijkstra: "
+          "single-source all-distances per query, its 8-connected lengths checked against "
+          "the .scen file.\n")
+    print(table(["map", "shape", "queries", "method", "success", "streamline/octile",
+                 "current/4-conn.", "init (s)", "per query (ms)"], rows))
+
+
+# ---------------------------------------------------------------------------
+# C. clearance against k;  D. surface normals;  E. streamline speed
+# ---------------------------------------------------------------------------
+def clearance(points, obstacles, shape):
+    d = np.abs(points[:, None, :] - obstacles[None, :, :]) - 0.5
+    d = np.sqrt((np.maximum(d, 0.0) ** 2).sum(-1)).min(axis=1)
+    for a, n in enumerate(shape):
+        d = np.minimum(d, np.minimum(points[:, a] + 0.5, n - 0.5 - points[:, a]))
+    return d
+
+
+def part_clearance(args, rng):
+    cases = [("u_trap(48)", rg.gallery.u_trap(48))]
+    room = rg.load_map(MAPS / "movingai" / "room-64-64-8.map")
+    cases.append(("room-64-64-8", room.with_goals([goal_near_centre(room)])))
+    rows = []
+    for name, grid in cases:
+        obst = np.argwhere(grid.obstacles).astype(float)
+        conn = np.argwhere(goal_connected(rg.build_network(grid, bc="neumann",
+                                                           warn_flat=False)))
+        starts = [tuple(c) for c in conn[:: max(1, len(conn) // 25)]]
+        for k in (0.0, 0.25, 0.5, 0.75, 1.0):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", rg.FlatFieldWarning)
+                f = rg.solve(grid, k=k, method="direct")
+            mins, means, ok = [], [], 0
+            for s in starts:
+                p = rg.streamline(f, s)
+                if not p.reached:
+                    continue
+                ok += 1
+                d = clearance(p.points, obst, grid.shape)
+                mins.append(d.min())
+                means.append(d.mean())
+            rows.append([name, k, f"{ok}/{len(starts)}", f"{np.mean(mins):.2f}",
+                         f"{np.mean(means):.2f}"])
+    print("\n### Obstacle clearance of streamlines against k\n")
+    print("phi = k phi_D + (1 - k) phi_N, both with the wall at the high rail (a "
+          "start-independent field). Clearance: distance (cells) from a path point to the "
+          "nearest obstacle cell or the wall; 'min' is each path's closest approach, "
+          "averaged over the starts.\n")
+    print(table(["map", "k", "reached", "mean of min clearance", "mean clearance"], rows))
+
+
+def part_normals(args, rng):
+    rows = []
+    for nd, radii in ((2, (4, 8, 16, 32, 64)), (3, (3, 5, 7))):
+        for R in radii:
+            n = int(2 * R + 3)
+            c = (n - 1) / 2
+            grids = np.indices((n,) * nd)
+            obst = sum((g - c) ** 2 for g in grids) <= R * R
+            row = ["disc" if nd == 2 else "sphere", R]
+            for radius in (1.0, 3.0, float(np.sqrt(2 * R))):
+                sn, dt = timed(rg.surface_normals, rg.Grid(obst.astype(int)), radius=radius,
+                               margin=None if nd == 2 else 6)
+                ex = sn.cells - c
+                ex /= np.linalg.norm(ex, axis=1)[:, None]
+                ang = np.degrees(np.arccos(np.clip((sn.normals * ex).sum(1), -1, 1)))
+                row.append(f"{ang.mean():.2f} / {ang.max():.1f}")
+            row.append(f"{dt:.2f}")
+            rows.append(row)
+    print("\n### Surface normals against the analytic normals (mean / max angular error, "
+          "degrees)\n")
+    print(table(["shape", "R (cells)", "radius 1", "radius 3 (default)", "radius sqrt(2R)",
+                 "time (s)"], rows))
+
+
+def part_speed(args, rng):
+    g = rg.gallery.maze(80, seed=0)
+    r = rg.solve_robust(g)
+    far = np.unravel_index(np.argmin(np.where(np.isfinite(r.log_u), r.log_u, 0.0)), g.shape)
+    rg.streamline(r, far)  # compile / load the kernel
+    rows = []
+    for sub in (1, 4):
+        p, dt = timed(rg.streamline, r, far, substeps=sub)
+        rows.append(["streamline", sub, len(p.cells), f"{dt * 1e3:.2f}",
+                     f"{dt / len(p.cells) * 1e9:.0f}"])
+    p, dt = timed(rg.current_path, r, far)
+    rows.append(["current_path", "-", len(p.cells), f"{dt * 1e3:.2f}",
+                 f"{dt / len(p.cells) * 1e9:.0f}"])
+    print("\n### Path-following speed (161x161 maze, farthest cell, robust field)\n")
+    print(table(["follower", "substeps", "cells crossed", "time (ms)", "ns per cell"], rows))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small maps only")
+    ap.add_argument("--big", action="store_true", help="also the 1006x1674 nav2 warehouse")
+    ap.add_argument("--queries", type=int, default=50, help="scenarios per small map")
+    ap.add_argument("--big-queries", type=int, default=20,
+                    help="scenarios per map of more than 100k cells")
+    ap.add_argument("--sample", type=int, default=2000,
+                    help="starts per map for the valid-cell fraction (all if fewer cells)")
+    ap.add_argument("--parts", default="speed,precision,scenarios,clearance,normals")
+    args = ap.parse_args(argv)
+    if not MAPS.is_dir():
+        sys.exit(f"shared maps not found at {MAPS} (set RESISTGRID_MAPS)")
+    rng = np.random.default_rng(20261213)
+    t0 = time.perf_counter()
+    parts = {"speed": part_speed, "precision": part_precision, "scenarios": part_scenarios,
+             "clearance": part_clearance, "normals": part_normals}
+    for name in args.parts.split(","):
+        parts[name.strip()](args, rng)
+    print(f"\n(total {time.perf_counter() - t0:.0f} s, resistgrid {rg.__version__})")
+
+
+if __name__ == "__main__":
+    main()
