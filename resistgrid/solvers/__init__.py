@@ -14,10 +14,13 @@ from ..grid import Grid
 from ..network import Network, build_network
 from ._amg import solve_amg
 from ._direct import direct_memory_estimate, solve_direct
+from ._multigrid import Hierarchy, build_hierarchy, solve_multigrid
 from ._relaxation import RELAXATIONS, colouring, optimal_omega, relax
 
 __all__ = [
     "METHODS",
+    "Hierarchy",
+    "build_hierarchy",
     "choose_method",
     "colouring",
     "direct_memory_estimate",
@@ -26,21 +29,31 @@ __all__ = [
     "solve_network",
 ]
 
-METHODS = ("auto", "direct", "jacobi", "gauss-seidel", "sor", "amg")
+METHODS = ("auto", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid")
 
-#: Largest number of unknowns that ``method="auto"`` hands to the direct solver.
+#: Largest number of unknowns that ``method="auto"`` hands to the direct
+#: solver; above it the multigrid wins (measured with benchmarks/bench_solvers.py).
 DIRECT_LIMIT = {1: 10**7, 2: 120_000, 3: 30_000}
 
 
 def choose_method(n_unknowns: int, ndim: int) -> str:
-    """The method ``"auto"`` picks for a system of this size and dimension."""
+    """The method ``"auto"`` picks for a system of this size and dimension.
+
+    The sparse direct solve for small systems (and any 1-D chain, whose
+    factor is banded), the matrix-free multigrid above ``DIRECT_LIMIT``.
+
+    >>> choose_method(1_000, 2), choose_method(10**6, 2)
+    ('direct', 'multigrid')
+    """
     limit = DIRECT_LIMIT.get(ndim, 20_000)
-    return "direct" if n_unknowns <= limit else "amg"
+    return "direct" if n_unknowns <= limit else "multigrid"
 
 
 def _check_x0(x0, shape):
     if x0 is None:
         return None
+    if isinstance(x0, Field):
+        x0 = x0.phi
     x0 = np.asarray(x0, dtype=np.float64)
     if x0.shape != tuple(shape):
         raise GridError(f"x0 must have the grid's shape {tuple(shape)}; got {x0.shape}")
@@ -78,6 +91,9 @@ def solve_network(
     if method in RELAXATIONS:
         phi, info = relax(net, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega)
         return phi, method, info
+    if method == "multigrid":
+        phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0)
+        return phi, method, info
     A, b = net.reduced_system()
     if method == "direct":
         x, info = solve_direct(A, b, cache=net._cache, ndim=net.ndim)
@@ -111,21 +127,26 @@ def solve(
     bc : {"dirichlet", "neumann"}, keyword-only
         Boundary condition at obstacles: held at the high rail, or open edges
         (reflecting).
-    method : {"auto", "direct", "jacobi", "gauss-seidel", "sor", "amg"}, keyword-only
+    method : {"auto", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid"}, \
+keyword-only
         ``"direct"``: sparse LU (kept on the network for new right-hand
         sides).  ``"jacobi"``, ``"gauss-seidel"``, ``"sor"``: the digital
         relaxation (red-black ordering; SOR with the model problem's optimal
         omega unless ``omega`` is given).  ``"amg"``: Ruge-Stuben algebraic
-        multigrid preconditioned CG.  ``"auto"``: direct for small systems,
-        ``"amg"`` otherwise.
+        multigrid preconditioned CG (pyamg).  ``"multigrid"``: the
+        matrix-free geometric aggregation multigrid as a CG preconditioner,
+        working on the grid's conductances directly (hierarchy kept on the
+        network).  ``"auto"``: direct for small systems, ``"multigrid"``
+        otherwise (:func:`choose_method`).
     tol : float, keyword-only
         Relative residual ``||b - A x|| / ||b||`` at which iterative methods
         stop.
     maxiter : int, optional, keyword-only
         Iteration cap of iterative methods; a :class:`ConvergenceWarning` is
         issued if it is reached first.
-    x0 : array_like, optional, keyword-only
-        Full-grid warm start for iterative methods.
+    x0 : array_like or Field, optional, keyword-only
+        Full-grid warm start for iterative methods (a previous solution,
+        e.g. before a few cells were edited).
     wall : {"fixed", "open"}, keyword-only
         Whether the wall outside non-periodic axes is a high rail or open.
     high, low : float, keyword-only

@@ -1,0 +1,621 @@
+"""Compiled kernels of the matrix-free multigrid (numba).
+
+Two kinds of level:
+
+* the *grid level*, matrix-free on the cell array seen as 3-D ``(n0, n1, n2)``
+  (1-D and 2-D grids get leading axes of length 1): per-axis pair
+  conductances ``g0, g1, g2`` (pair ``i <-> i+1``, wrapping where the axis is
+  periodic), the diagonal ``d`` and its inverse ``w`` (0 at cells that are
+  not unknowns, so that they stay 0);
+* *graph levels*, the aggregated coarse networks, in CSR form: the
+  off-diagonal conductances (positive; the matrix entry is their negative),
+  the diagonal and its inverse.
+
+Every kernel is written for the operator ``(A x)_i = d_i x_i - sum_j g_ij x_j``.
+The Gauss-Seidel sweeps are sequential in-place updates in a fixed order; a
+backward sweep visits exactly the reverse order, so that a forward sweep,
+the coarse correction and a backward sweep make a symmetric cycle, valid as
+a conjugate-gradient preconditioner.
+
+The grid sweep is red-black and *fused*: it updates the red cells of plane
+(or row) ``s`` and then the black cells of plane ``s - 1``, so each array
+streams through the cache once per sweep; the residual and its restriction
+ride along two planes behind, and the prolongation two planes ahead of the
+backward sweep.  The stencil is written out inside each loop (numba would
+otherwise pay a call with reference counting per cell).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "block_aggregate",
+    "aggregate_graph",
+    "csr_apply",
+    "csr_prolong_sweep",
+    "csr_sweep",
+    "csr_sweep_restrict",
+    "grid_apply",
+    "aggregate_sum",
+    "edges_to_csr",
+    "grid_prolong_sweep",
+    "grid_setup",
+    "grid_sweep",
+    "grid_sweep_restrict",
+    "update_p",
+    "update_xr",
+]
+
+_opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
+
+
+# -- the grid level -----------------------------------------------------------
+@njit(**_opts)
+def grid_setup(unknown, g0, g1, g2, p0, p1, p2, d, leak):
+    """Diagonal ``d`` and leak (conductance to non-unknown cells) of every
+    unknown, from the pair conductances (wall conductances are added by the
+    caller); 0 at other cells.  Both are sums of positive terms."""
+    n0, n1, n2 = unknown.shape
+    for i in range(n0):
+        has_ip = i + 1 < n0 or p0
+        ip = i + 1 if i + 1 < n0 else 0
+        has_im = i > 0 or p0
+        im = i - 1 if i > 0 else n0 - 1
+        for j in range(n1):
+            has_jp = j + 1 < n1 or p1
+            jp = j + 1 if j + 1 < n1 else 0
+            has_jm = j > 0 or p1
+            jm = j - 1 if j > 0 else n1 - 1
+            for k in range(n2):
+                if not unknown[i, j, k]:
+                    d[i, j, k] = 0.0
+                    leak[i, j, k] = 0.0
+                    continue
+                s = 0.0
+                e = 0.0
+                if k + 1 < n2 or p2:
+                    kk = k + 1 if k + 1 < n2 else 0
+                    g = g2[i, j, k]
+                    s += g
+                    if not unknown[i, j, kk]:
+                        e += g
+                if k > 0 or p2:
+                    kk = k - 1 if k > 0 else n2 - 1
+                    g = g2[i, j, kk]
+                    s += g
+                    if not unknown[i, j, kk]:
+                        e += g
+                if has_jp:
+                    g = g1[i, j, k]
+                    s += g
+                    if not unknown[i, jp, k]:
+                        e += g
+                if has_jm:
+                    g = g1[i, jm, k]
+                    s += g
+                    if not unknown[i, jm, k]:
+                        e += g
+                if has_ip:
+                    g = g0[i, j, k]
+                    s += g
+                    if not unknown[ip, j, k]:
+                        e += g
+                if has_im:
+                    g = g0[im, j, k]
+                    s += g
+                    if not unknown[im, j, k]:
+                        e += g
+                d[i, j, k] = s
+                leak[i, j, k] = e
+
+
+@njit(**_opts)
+def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
+    """Gauss-Seidel update of the colour-``c`` cells ((i + j + k) % 2 == c) of
+    rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in reverse order."""
+    n0, n1, n2 = x.shape
+    has_ip = i + 1 < n0 or p0
+    ip = i + 1 if i + 1 < n0 else 0
+    has_im = i > 0 or p0
+    im = i - 1 if i > 0 else n0 - 1
+    nrow = j_hi - j_lo
+    for t in range(nrow):
+        j = j_lo + t if not rev else j_hi - 1 - t
+        has_jp = j + 1 < n1 or p1
+        jp = j + 1 if j + 1 < n1 else 0
+        has_jm = j > 0 or p1
+        jm = j - 1 if j > 0 else n1 - 1
+        k0 = (i + j + c) & 1
+        if not rev:
+            for k in range(k0, n2, 2):
+                s = b[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if has_jp:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if has_jm:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if has_ip:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if has_im:
+                    s += g0[im, j, k] * x[im, j, k]
+                x[i, j, k] = w[i, j, k] * s
+        else:
+            klast = k0 + ((n2 - 1 - k0) // 2) * 2
+            for k in range(klast, k0 - 1, -2):
+                s = b[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if has_jp:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if has_jm:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if has_ip:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if has_im:
+                    s += g0[im, j, k] * x[im, j, k]
+                x[i, j, k] = w[i, j, k] * s
+
+
+@njit(**_opts)
+def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, agg, rc):
+    """``rc[agg] += b - A x`` over rows ``j_lo .. j_hi - 1`` of plane ``i``."""
+    n0, n1, n2 = x.shape
+    has_ip = i + 1 < n0 or p0
+    ip = i + 1 if i + 1 < n0 else 0
+    has_im = i > 0 or p0
+    im = i - 1 if i > 0 else n0 - 1
+    for j in range(j_lo, j_hi):
+        has_jp = j + 1 < n1 or p1
+        jp = j + 1 if j + 1 < n1 else 0
+        has_jm = j > 0 or p1
+        jm = j - 1 if j > 0 else n1 - 1
+        for k in range(n2):
+            a = agg[i, j, k]
+            if a < 0:
+                continue
+            s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+            if k + 1 < n2:
+                s += g2[i, j, k] * x[i, j, k + 1]
+            elif p2:
+                s += g2[i, j, k] * x[i, j, 0]
+            if k > 0:
+                s += g2[i, j, k - 1] * x[i, j, k - 1]
+            elif p2:
+                s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+            if has_jp:
+                s += g1[i, j, k] * x[i, jp, k]
+            if has_jm:
+                s += g1[i, jm, k] * x[i, jm, k]
+            if has_ip:
+                s += g0[i, j, k] * x[ip, j, k]
+            if has_im:
+                s += g0[im, j, k] * x[im, j, k]
+            rc[a] += s
+
+
+@njit(**_opts)
+def _prolong_rows(x, agg, ec, alpha, i, j_lo, j_hi):
+    n2 = x.shape[2]
+    for j in range(j_lo, j_hi):
+        for k in range(n2):
+            a = agg[i, j, k]
+            if a >= 0:
+                x[i, j, k] += alpha * ec[a]
+
+
+@njit(**_opts)
+def _out_rows(x, b, out, i, j_lo, j_hi):
+    """``out = x`` over the rows; returns their ``b . x``."""
+    n2 = x.shape[2]
+    dot = 0.0
+    for j in range(j_lo, j_hi):
+        for k in range(n2):
+            v = x[i, j, k]
+            out[i, j, k] = v
+            dot += b[i, j, k] * v
+    return dot
+
+
+@njit(inline="always", **_opts)
+def _slab(t, planes, n1):
+    """Plane ``t`` (when lagging along axis 0) or row ``t`` of plane 0."""
+    if planes:
+        return t, 0, n1
+    return 0, t, t + 1
+
+
+@njit(**_opts)
+def grid_sweep(x, b, w, g0, g1, g2, p0, p1, p2, forward):
+    """One fused red-black Gauss-Seidel sweep (``forward=False``: its exact reverse)."""
+    n0, n1 = x.shape[0], x.shape[1]
+    planes = n0 > 1
+    m = n0 if planes else n1
+    for step in range(m + 1):
+        s = step if forward else m - step
+        for cc in range(2):
+            c = cc if forward else 1 - cc
+            t = s - c
+            if t < 0 or t >= m:
+                continue
+            i, jl, jh = _slab(t, planes, n1)
+            _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, not forward)
+
+
+@njit(**_opts)
+def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc):
+    """A forward sweep, then ``rc = P^T (b - A x)``, in one pass.
+
+    The residual of plane (row) ``t`` is taken once planes ``t - 1 .. t + 1``
+    are final: two steps behind the sweep, and at the end for plane 0 of a
+    periodic axis (whose neighbour is the last plane).
+    """
+    n0, n1 = x.shape[0], x.shape[1]
+    planes = n0 > 1
+    m = n0 if planes else n1
+    wrap = p0 if planes else p1
+    rc[:] = 0.0
+    for s in range(m + 1):
+        for c in range(2):
+            t = s - c
+            if 0 <= t < m:
+                i, jl, jh = _slab(t, planes, n1)
+                _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, False)
+        t = s - 2
+        if t >= 0 and not (wrap and t == 0):
+            i, jl, jh = _slab(t, planes, n1)
+            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+    for t in range(max(m - 1, 0), m):
+        i, jl, jh = _slab(t, planes, n1)
+        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+    if wrap and m > 1:
+        i, jl, jh = _slab(0, planes, n1)
+        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+
+
+@njit(**_opts)
+def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out):
+    """``x += alpha P ec``, then a backward sweep, then ``out = x``, in one pass.
+
+    Returns ``b . x``.  The prolongation runs two planes ahead of the sweep
+    (plane 0 of a periodic axis first), the copy-out right behind it.
+    """
+    n0, n1 = x.shape[0], x.shape[1]
+    planes = n0 > 1
+    m = n0 if planes else n1
+    wrap = p0 if planes else p1
+    for t in range(m - 1, max(m - 3, -1), -1):
+        i, jl, jh = _slab(t, planes, n1)
+        _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+    if wrap and m > 2:
+        i, jl, jh = _slab(0, planes, n1)
+        _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+    dot = 0.0
+    for s in range(m, -1, -1):
+        t = s - 2
+        if 0 <= t < m - 2 and not (wrap and t == 0):
+            i, jl, jh = _slab(t, planes, n1)
+            _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+        for c in range(1, -1, -1):
+            t = s - c
+            if 0 <= t < m:
+                i, jl, jh = _slab(t, planes, n1)
+                _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
+        if s < m:
+            i, jl, jh = _slab(s, planes, n1)
+            dot += _out_rows(x, b, out, i, jl, jh)
+    return dot
+
+
+@njit(**_opts)
+def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
+    """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
+    n0, n1, n2 = p.shape
+    dot = 0.0
+    for i in range(n0):
+        has_ip = i + 1 < n0 or p0
+        ip = i + 1 if i + 1 < n0 else 0
+        has_im = i > 0 or p0
+        im = i - 1 if i > 0 else n0 - 1
+        for j in range(n1):
+            has_jp = j + 1 < n1 or p1
+            jp = j + 1 if j + 1 < n1 else 0
+            has_jm = j > 0 or p1
+            jm = j - 1 if j > 0 else n1 - 1
+            for k in range(n2):
+                dd = d[i, j, k]
+                if dd > 0.0:
+                    s = dd * p[i, j, k]
+                    if k + 1 < n2:
+                        s -= g2[i, j, k] * p[i, j, k + 1]
+                    elif p2:
+                        s -= g2[i, j, k] * p[i, j, 0]
+                    if k > 0:
+                        s -= g2[i, j, k - 1] * p[i, j, k - 1]
+                    elif p2:
+                        s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+                    if has_jp:
+                        s -= g1[i, j, k] * p[i, jp, k]
+                    if has_jm:
+                        s -= g1[i, jm, k] * p[i, jm, k]
+                    if has_ip:
+                        s -= g0[i, j, k] * p[ip, j, k]
+                    if has_im:
+                        s -= g0[im, j, k] * p[im, j, k]
+                    q[i, j, k] = s
+                    dot += s * p[i, j, k]
+                else:
+                    q[i, j, k] = 0.0
+    return dot
+
+
+@njit(**_opts)
+def update_xr(x, r, p, q, a):
+    """``x += a p``, ``r -= a q``; returns ``||r||^2`` (flat arrays)."""
+    rr = 0.0
+    for n in range(x.size):
+        x[n] += a * p[n]
+        v = r[n] - a * q[n]
+        r[n] = v
+        rr += v * v
+    return rr
+
+
+@njit(**_opts)
+def update_p(p, z, beta):
+    """``p = z + beta p`` (flat arrays)."""
+    for n in range(p.size):
+        p[n] = z[n] + beta * p[n]
+
+
+@njit(**_opts)
+def block_aggregate(unknown, g0, g1, g2, p0, p1, p2, agg):
+    """Aggregate the unknowns by 2 x 2 x 2 blocks *and connectivity*.
+
+    Each aggregate is one connected component, through conducting pairs, of
+    the unknowns inside one block, so cells on the two sides of a wall or of
+    an open edge are never lumped together.  Aggregates are numbered block
+    by block in C order.  Fills ``agg`` (-1 at non-unknowns) and returns the
+    number of aggregates and their block coordinates (int64, shape (n, 3)).
+    """
+    n0, n1, n2 = unknown.shape
+    m0, m1, m2 = (n0 + 1) // 2, (n1 + 1) // 2, (n2 + 1) // 2
+    cap = 1024
+    coords = np.empty((cap, 3), dtype=np.int64)
+    parent = np.empty(8, dtype=np.int64)
+    cell = np.empty((8, 3), dtype=np.int64)
+    label = np.empty(8, dtype=np.int64)
+    count = 0
+    for bi in range(m0):
+        for bj in range(m1):
+            for bk in range(m2):
+                for s in range(8):
+                    parent[s] = -1
+                    i = 2 * bi + (s >> 2)
+                    j = 2 * bj + ((s >> 1) & 1)
+                    k = 2 * bk + (s & 1)
+                    if i < n0 and j < n1 and k < n2:
+                        agg[i, j, k] = -1
+                        if unknown[i, j, k]:
+                            parent[s] = s
+                            cell[s, 0] = i
+                            cell[s, 1] = j
+                            cell[s, 2] = k
+                for s in range(8):
+                    if parent[s] < 0:
+                        continue
+                    i, j, k = cell[s, 0], cell[s, 1], cell[s, 2]
+                    for ax in range(3):
+                        bit = 4 >> ax
+                        if s & bit:
+                            continue
+                        t = s + bit
+                        if parent[t] < 0:
+                            continue
+                        # the pair (i, j, k) -> t, plus the wrap pair when the axis has 2 cells
+                        if ax == 0:
+                            g = g0[i, j, k] + (g0[1, j, k] if (p0 and n0 == 2) else 0.0)
+                        elif ax == 1:
+                            g = g1[i, j, k] + (g1[i, 1, k] if (p1 and n1 == 2) else 0.0)
+                        else:
+                            g = g2[i, j, k] + (g2[i, j, 1] if (p2 and n2 == 2) else 0.0)
+                        if not g > 0.0:
+                            continue
+                        ra = s
+                        while parent[ra] != ra:
+                            ra = parent[ra]
+                        rb = t
+                        while parent[rb] != rb:
+                            rb = parent[rb]
+                        if ra < rb:
+                            parent[rb] = ra
+                        elif rb < ra:
+                            parent[ra] = rb
+                for s in range(8):
+                    label[s] = -1
+                for s in range(8):
+                    if parent[s] < 0:
+                        continue
+                    r = s
+                    while parent[r] != r:
+                        r = parent[r]
+                    if label[r] < 0:
+                        if count == cap:
+                            cap *= 2
+                            grown = np.empty((cap, 3), dtype=np.int64)
+                            grown[:count] = coords[:count]
+                            coords = grown
+                        label[r] = count
+                        coords[count, 0] = bi
+                        coords[count, 1] = bj
+                        coords[count, 2] = bk
+                        count += 1
+                    agg[cell[s, 0], cell[s, 1], cell[s, 2]] = label[r]
+    return count, coords[:count].copy()
+
+
+@njit(**_opts)
+def edges_to_csr(ea, eb, eg, n):
+    """Symmetric CSR (off-diagonal conductances) of ``n`` nodes from an edge
+    list ``(ea[e], eb[e], eg[e])``, ``ea != eb``; duplicate pairs are summed."""
+    ne = ea.size
+    start = np.zeros(n + 1, dtype=np.int64)
+    for e in range(ne):
+        start[ea[e] + 1] += 1
+        start[eb[e] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    fill = start[:-1].copy()
+    cols = np.empty(2 * ne, dtype=np.int32)
+    vals = np.empty(2 * ne, dtype=np.float64)
+    for e in range(ne):
+        u, v, g = ea[e], eb[e], eg[e]
+        cols[fill[u]] = v
+        vals[fill[u]] = g
+        fill[u] += 1
+        cols[fill[v]] = u
+        vals[fill[v]] = g
+        fill[v] += 1
+    # merge duplicates row by row, compacting in place
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    marker = np.full(n, -1, dtype=np.int64)
+    pos = np.zeros(n, dtype=np.int64)
+    nnz = 0
+    for i in range(n):
+        for q in range(start[i], start[i + 1]):
+            j = cols[q]
+            if marker[j] == i:
+                vals[pos[j]] += vals[q]
+            else:
+                marker[j] = i
+                pos[j] = nnz
+                cols[nnz] = j
+                vals[nnz] = vals[q]
+                nnz += 1
+        indptr[i + 1] = nnz
+    return indptr, cols[:nnz].copy(), vals[:nnz].copy()
+
+
+@njit(**_opts)
+def aggregate_sum(agg, values, n):
+    """``out[agg[c]] += values[c]`` over cells with ``agg >= 0`` (flat arrays)."""
+    out = np.zeros(n)
+    for c in range(agg.size):
+        a = agg[c]
+        if a >= 0:
+            out[a] += values[c]
+    return out
+
+
+@njit(**_opts)
+def aggregate_graph(indptr, indices, key):
+    """Aggregate graph nodes by block (nodes of equal ``key``) and connectivity.
+
+    Each aggregate is a connected component of the nodes of one block
+    through the graph's edges.  Aggregates are numbered in key order, then
+    node order.  Returns ``(agg, rep)``: the aggregate of every node and one
+    node of each aggregate.
+    """
+    n = key.size
+    nkey = key.max() + 1 if n else 1
+    start = np.zeros(nkey + 1, dtype=np.int64)
+    for i in range(n):
+        start[key[i] + 1] += 1
+    for q in range(nkey):
+        start[q + 1] += start[q]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[start[key[i]]] = i
+        start[key[i]] += 1
+    parent = np.arange(n)
+    for i in range(n):
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            if j > i and key[j] == key[i]:
+                ra = i
+                while parent[ra] != ra:
+                    parent[ra] = parent[parent[ra]]
+                    ra = parent[ra]
+                rb = j
+                while parent[rb] != rb:
+                    parent[rb] = parent[parent[rb]]
+                    rb = parent[rb]
+                if ra < rb:
+                    parent[rb] = ra
+                elif rb < ra:
+                    parent[ra] = rb
+    label = np.full(n, -1, dtype=np.int64)
+    agg = np.empty(n, dtype=np.int32)
+    rep = np.empty(n, dtype=np.int64)
+    nc = 0
+    for q in range(n):
+        i = order[q]
+        r = i
+        while parent[r] != r:
+            r = parent[r]
+        if label[r] < 0:
+            label[r] = nc
+            rep[nc] = i
+            nc += 1
+        agg[i] = label[r]
+    return agg, rep[:nc].copy()
+
+
+# -- graph levels ---------------------------------------------------------------
+@njit(**_opts)
+def csr_sweep(indptr, indices, data, w, x, b, forward):
+    """One Gauss-Seidel sweep in node order (``forward``) or its reverse."""
+    n = x.size
+    for t in range(n):
+        i = t if forward else n - 1 - t
+        s = b[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            s += data[e] * x[indices[e]]
+        x[i] = w[i] * s
+
+
+@njit(**_opts)
+def csr_sweep_restrict(indptr, indices, data, w, d, x, b, agg, rc):
+    """A forward sweep, then ``rc = P^T (b - A x)``."""
+    csr_sweep(indptr, indices, data, w, x, b, True)
+    rc[:] = 0.0
+    for i in range(x.size):
+        s = b[i] - d[i] * x[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            s += data[e] * x[indices[e]]
+        rc[agg[i]] += s
+
+
+@njit(**_opts)
+def csr_prolong_sweep(indptr, indices, data, w, x, b, agg, ec, alpha):
+    """``x += alpha P ec``, then a backward sweep."""
+    for i in range(x.size):
+        x[i] += alpha * ec[agg[i]]
+    csr_sweep(indptr, indices, data, w, x, b, False)
+
+
+@njit(**_opts)
+def csr_apply(indptr, indices, data, d, p, q):
+    """``q = A p``; returns ``p . q``."""
+    dot = 0.0
+    for i in range(p.size):
+        s = d[i] * p[i]
+        for e in range(indptr[i], indptr[i + 1]):
+            s -= data[e] * p[indices[e]]
+        q[i] = s
+        dot += s * p[i]
+    return dot

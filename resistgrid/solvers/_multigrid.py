@@ -1,0 +1,431 @@
+"""Matrix-free aggregation multigrid for the grid's Kirchhoff equations.
+
+The finest level works directly on the network's per-axis pair conductances
+(``net.g``): no matrix is assembled.  Coarse levels aggregate the unknowns by
+blocks of 2^d cells *and connectivity* (one aggregate per connected piece of
+a block, so walls and open edges are respected) and carry the Galerkin
+coarse network: the conductance between two aggregates is the sum of the
+fine conductances joining them, and an aggregate's conductance to the fixed
+nodes (its leak) is the sum of its cells'.  Fixed nodes (goals, sources,
+obstacles, the wall rail) stay Dirichlet data on every level, through the
+leak.  The cycle -- a forward red-black Gauss-Seidel sweep, the coarse
+correction, the reverse sweep -- is symmetric positive definite and
+preconditions conjugate gradients.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..exceptions import ConvergenceWarning
+from ..network import Network, _axis_slice
+from . import _kernels as K
+
+__all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid"]
+
+#: Graph levels with at most this many nodes are solved directly (dense).
+COARSEST = 300
+#: Stop coarsening when a level keeps more than this fraction of its nodes.
+STALL = 0.85
+
+
+def diagonal_and_leak(net: Network) -> tuple[np.ndarray, np.ndarray]:
+    """Full-grid diagonal of the reduced system and every unknown's leak.
+
+    Notes
+    -----
+    At an unknown cell :math:`i`, :math:`d_i = \\sum_j g_{ij} + g^{wall}_i` over
+    its conducting pairs, and the leak :math:`\\ell_i = \\sum_{j\\ \\mathrm{fixed}}
+    g_{ij} + g^{wall}_i`, summed directly (not as a difference) so that a tiny
+    leak (a long Neumann corridor) keeps its relative precision.  Both are 0
+    away from the unknowns.  Any dimension (numpy); the grid level uses the
+    compiled :func:`_kernels.grid_setup` instead.
+    """
+    nd = net.ndim
+    unk = net.unknown
+    d = np.zeros(net.shape)
+    leak = np.zeros(net.shape)
+    for a in range(nd):
+        n = net.shape[a]
+        ga = net.g[a]
+        if net.periodic[a]:
+            if n == 1:
+                continue  # a self-loop carries no current
+            d += ga
+            leak += np.where(np.roll(unk, -1, axis=a), 0.0, ga)
+            ga_up = np.roll(ga, 1, axis=a)  # pair (i-1, i) seen from cell i
+            d += ga_up
+            leak += np.where(np.roll(unk, 1, axis=a), 0.0, ga_up)
+        else:
+            lo = _axis_slice(nd, a, slice(0, -1))
+            hi = _axis_slice(nd, a, slice(1, None))
+            d[lo] += ga
+            d[hi] += ga
+            leak[lo] += np.where(unk[hi], 0.0, ga)
+            leak[hi] += np.where(unk[lo], 0.0, ga)
+    _add_walls(net, d, leak)
+    d[~unk] = 0.0
+    leak[~unk] = 0.0
+    return d, leak
+
+
+def _add_walls(net: Network, d: np.ndarray, leak: np.ndarray) -> None:
+    """Add the wall conductances of the unknowns on the outer faces."""
+    nd = net.ndim
+    for a, pair in enumerate(net.g_wall):
+        if pair is None:
+            continue
+        for sl, gw in ((_axis_slice(nd, a, slice(0, 1)), pair[0]),
+                       (_axis_slice(nd, a, slice(-1, None)), pair[1])):
+            gw = np.where(net.unknown[sl], gw, 0.0)
+            d[sl] += gw
+            leak[sl] += gw
+
+
+def _view3(shape: tuple[int, ...]) -> tuple[int, ...]:
+    return (1,) * (3 - len(shape)) + tuple(shape)
+
+
+class GridLevel:
+    """The finest level, matrix-free on the cell array viewed as 3-D."""
+
+    def __init__(self, net: Network):
+        nd = net.ndim
+        shape3 = _view3(net.shape)
+        self.shape3 = shape3
+        per = (False,) * (3 - nd) + tuple(bool(p) for p in net.periodic)
+        self.per = tuple(p and n > 1 for p, n in zip(per, shape3))
+        gs = []
+        for a3 in range(3):
+            a = a3 - (3 - nd)
+            if a < 0 or shape3[a3] == 1:
+                ps = list(shape3)
+                ps[a3] = 0
+                gs.append(np.zeros(ps))
+            else:
+                ga = np.ascontiguousarray(net.g[a], dtype=np.float64)
+                if not ga.flags.writeable:  # one compiled variant: writeable arrays
+                    ga = ga.copy()
+                gs.append(ga.reshape(shape3[:a3] + (ga.shape[a],) + shape3[a3 + 1:]))
+        self.g = tuple(gs)
+        unknown = np.ascontiguousarray(net.unknown).reshape(shape3)
+        self.d = np.empty(shape3)
+        leak = np.empty(shape3)
+        K.grid_setup(unknown, *self.g, *self.per, self.d, leak)
+        _add_walls(net, self.d.reshape(net.shape), leak.reshape(net.shape))
+        self.leak = leak
+        self.w = np.zeros(shape3)
+        np.divide(1.0, self.d, out=self.w, where=self.d > 0)
+        self.agg = np.empty(shape3, dtype=np.int32)
+        self.unknown = unknown
+        self.n = int(np.prod(shape3))
+
+    def coarsen(self) -> GraphLevel:
+        """Aggregate by 2^d blocks and connectivity; the Galerkin coarse graph."""
+        nc, coords = K.block_aggregate(self.unknown, *self.g, *self.per, self.agg)
+        # conducting pairs between two aggregates are exactly those crossing a block face
+        ea, eb, eg = [], [], []
+        for a3, ga in enumerate(self.g):
+            n = self.shape3[a3]
+            if n < 2 or (n == 2 and self.per[a3]):
+                continue
+            lo = _axis_slice(3, a3, slice(1, n - 1, 2))
+            hi = _axis_slice(3, a3, slice(2, n, 2))
+            pairs = [(self.agg[lo], self.agg[hi], ga[lo])]
+            if self.per[a3]:  # the wrap pair, from the last cell to the first
+                last = _axis_slice(3, a3, slice(n - 1, n))
+                first = _axis_slice(3, a3, slice(0, 1))
+                pairs.append((self.agg[last], self.agg[first], ga[last]))
+            for al, ah, gp in pairs:
+                m = (gp > 0) & (al >= 0) & (ah >= 0) & (al != ah)
+                ea.append(al[m])
+                eb.append(ah[m])
+                eg.append(gp[m])
+        indptr, indices, data = K.edges_to_csr(np.concatenate(ea), np.concatenate(eb),
+                                               np.concatenate(eg), nc)
+        leak_c = K.aggregate_sum(self.agg.reshape(-1), self.leak.reshape(-1), nc)
+        return GraphLevel(indptr, indices, data, leak_c, coords)
+
+    def vec(self) -> np.ndarray:
+        return np.zeros(self.shape3)
+
+    def apply(self, p, q) -> float:
+        return K.grid_apply(p, q, self.d, *self.g, *self.per)
+
+    def sweep(self, x, b, forward: bool) -> None:
+        K.grid_sweep(x, b, self.w, *self.g, *self.per, forward)
+
+    def sweep_restrict(self, x, b, rc) -> None:
+        K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg, rc)
+
+    def prolong_sweep(self, x, b, ec, alpha, out) -> float:
+        return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg, ec, alpha, out)
+
+
+class GraphLevel:
+    """A coarse level (or, for grids of 4 or more dimensions, the finest): a
+    conductance graph in CSR form with each node's leak and block coordinates."""
+
+    def __init__(self, indptr, indices, data, leak, coords):
+        self.indptr = np.asarray(indptr, dtype=np.int32)
+        self.indices = np.asarray(indices, dtype=np.int32)
+        self.data = np.asarray(data, dtype=np.float64)
+        self.leak = np.asarray(leak, dtype=np.float64)
+        self.coords = coords
+        self.n = int(self.leak.size)
+        rows = np.repeat(np.arange(self.n), np.diff(self.indptr))
+        self.d = self.leak + np.bincount(rows, weights=self.data, minlength=self.n)
+        self.w = np.zeros(self.n)
+        np.divide(1.0, self.d, out=self.w, where=self.d > 0)
+        self.agg = None
+
+    def coarsen(self) -> GraphLevel:
+        """Aggregate by 2^d blocks of the block coordinates and connectivity."""
+        blk = self.coords // 2
+        dims = tuple(int(v) for v in blk.max(axis=0) + 1) if self.n else (1,) * blk.shape[1]
+        key = np.ravel_multi_index(tuple(blk.T), dims).astype(np.int64)
+        agg, rep = K.aggregate_graph(self.indptr, self.indices, key)
+        self.agg = agg
+        nc = rep.size
+        rows = np.repeat(np.arange(self.n, dtype=np.int32), np.diff(self.indptr))
+        ra, rb = agg[rows], agg[self.indices]
+        m = (rows < self.indices) & (ra != rb)
+        indptr, indices, data = K.edges_to_csr(ra[m], rb[m], self.data[m], nc)
+        leak_c = K.aggregate_sum(agg, self.leak, nc)
+        return GraphLevel(indptr, indices, data, leak_c, blk[rep])
+
+    def vec(self) -> np.ndarray:
+        return np.zeros(self.n)
+
+    def apply(self, p, q) -> float:
+        return K.csr_apply(self.indptr, self.indices, self.data, self.d, p, q)
+
+    def sweep(self, x, b, forward: bool) -> None:
+        K.csr_sweep(self.indptr, self.indices, self.data, self.w, x, b, forward)
+
+    def sweep_restrict(self, x, b, rc) -> None:
+        K.csr_sweep_restrict(self.indptr, self.indices, self.data, self.w, self.d, x, b,
+                             self.agg, rc)
+
+    def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
+        K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg, ec,
+                            alpha)
+        if out is not None:
+            out[...] = x
+        return float(np.dot(b, x))
+
+    def matrix(self) -> sp.csr_matrix:
+        off = sp.csr_matrix((self.data, self.indices, self.indptr), shape=(self.n, self.n))
+        return (sp.diags(self.d) - off).tocsr()
+
+
+def _graph_fine(net: Network) -> GraphLevel:
+    """The finest level of a grid with more than three axes, as a graph."""
+    A, _ = net.reduced_system()
+    off = (sp.diags(A.diagonal()) - A).tocsr()
+    off.eliminate_zeros()
+    off.sort_indices()
+    _, leak = diagonal_and_leak(net)
+    unk = net.unknown
+    return GraphLevel(off.indptr, off.indices, off.data, leak[unk],
+                      np.argwhere(unk).astype(np.int64))
+
+
+class Hierarchy:
+    """The multigrid hierarchy of a network and its cycle.
+
+    Parameters
+    ----------
+    net : Network
+    alpha : float
+        Over-correction factor of the piecewise-constant coarse correction;
+        in (0, 2) the cycle is positive definite.
+    gamma : int
+        Visits of each coarse level per visit of its parent: 1 for the
+        V-cycle, 2 for the W-cycle.
+    coarsest : int
+        Levels with at most this many nodes are solved exactly.
+    """
+
+    def __init__(self, net: Network, *, alpha: float = 1.5, gamma: int = 2,
+                 coarsest: int = COARSEST):
+        self.alpha = float(alpha)
+        self.gamma = int(gamma)
+        self.structured = net.ndim <= 3
+        fine = GridLevel(net) if self.structured else _graph_fine(net)
+        levels = [fine.coarsen()]
+        while levels[-1].n > coarsest and len(levels) < 60:
+            nxt = levels[-1].coarsen()
+            if nxt.n > STALL * levels[-1].n:
+                levels[-1].agg = None
+                break
+            levels.append(nxt)
+        self.fine = fine
+        self.levels = levels
+        self._inverse = self._dense_inverse(levels[-1])
+        self._work = [(L.vec(), L.vec()) for L in levels]
+
+    @staticmethod
+    def _dense_inverse(L: GraphLevel):
+        """Exact inverse of the coarsest level (a factorisation if it is large)."""
+        A = L.matrix()
+        if L.n <= 4000:
+            import scipy.linalg as sla
+
+            c = sla.cho_factor(A.toarray(), lower=True, check_finite=False)
+            inv = sla.cho_solve(c, np.eye(L.n), check_finite=False)
+            inv = 0.5 * (inv + inv.T)
+            return lambda b: inv @ b
+        import scipy.sparse.linalg as spla
+
+        lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        return lu.solve
+
+    @property
+    def sizes(self) -> list[int]:
+        """Nodes per level, finest first (the finest counts every cell)."""
+        return [self.fine.n] + [L.n for L in self.levels]
+
+    def _cycle(self, lev: int, x: np.ndarray, b: np.ndarray) -> None:
+        """One cycle on graph level ``lev`` for ``A x = b``, from the current ``x``."""
+        if lev == len(self.levels) - 1:
+            x[:] = self._inverse(b)
+            return
+        L = self.levels[lev]
+        ec, rc = self._work[lev + 1]
+        L.sweep_restrict(x, b, rc)
+        ec[:] = 0.0
+        visits = self.gamma if lev + 2 < len(self.levels) else 1
+        for _ in range(visits):
+            self._cycle(lev + 1, ec, rc)
+        L.prolong_sweep(x, b, ec, self.alpha)
+
+    def precondition(self, r: np.ndarray, z: np.ndarray) -> float:
+        """``z = B r`` (one symmetric cycle from zero); returns ``r . z``."""
+        F = self.fine
+        z[...] = 0.0
+        ec, rc = self._work[0]
+        F.sweep_restrict(z, r, rc)
+        ec[:] = 0.0
+        visits = self.gamma if len(self.levels) > 1 else 1
+        for _ in range(visits):
+            self._cycle(0, ec, rc)
+        return F.prolong_sweep(z, r, ec, self.alpha, z)
+
+
+def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
+    """The multigrid hierarchy of ``net``, cached on it."""
+    h = net._cache.get("multigrid")
+    if h is None:
+        h = Hierarchy(net, **kwargs)
+        net._cache["multigrid"] = h
+    return h
+
+
+def _fine_vectors(net: Network, h: Hierarchy, x0, shift: float):
+    """Right-hand side, start vector and leak in the fine level's layout, for
+    the unknowns ``y = phi - shift``."""
+    unk = net.unknown
+    F = h.fine
+    if h.structured:
+        f = np.where(net.fixed, net.v_fixed - shift, 0.0).reshape(F.shape3)
+        b = F.vec()
+        F.apply(f, b)
+        np.negative(b, out=b)
+        if net.v_wall != shift:
+            wall = np.zeros(net.shape)
+            _add_walls(net, wall, np.zeros(net.shape))
+            b += (wall * (net.v_wall - shift)).reshape(F.shape3)
+        y = F.vec()
+        if x0 is not None:
+            y.reshape(net.shape)[unk] = x0[unk] - shift
+        leak = F.leak
+    else:
+        _, bphi = net.reduced_system()
+        leak = F.leak
+        b = bphi - shift * leak
+        y = np.zeros(F.n) if x0 is None else x0[unk] - shift
+    return b, y, leak
+
+
+def solve_multigrid(
+    net: Network,
+    *,
+    tol: float,
+    maxiter: int | None,
+    x0: np.ndarray | None = None,
+) -> tuple[np.ndarray, dict]:
+    """Multigrid-preconditioned conjugate gradients for the reduced system.
+
+    The unknowns are solved as ``y = phi - high``, so that the cells next to
+    the high rail keep their relative precision; the stop test is the
+    relative residual of the reduced system, ``||b - A x|| / ||b|| <= tol``,
+    checked on the true residual at the end.  Returns the full-grid
+    potential and an info dict.
+    """
+    h = build_hierarchy(net)
+    shift = float(net.high)
+    b, y, leak = _fine_vectors(net, h, x0, shift)
+    F = h.fine
+    bphi_norm = float(np.linalg.norm(b + shift * leak))
+    norm = bphi_norm if bphi_norm > 0 else 1.0
+    target = tol * norm
+    if maxiter is None:
+        maxiter = 200
+    r = np.empty_like(b)
+    q = np.empty_like(b)
+    z = np.empty_like(b)
+    p = np.empty_like(b)
+    F.apply(y, q)
+    np.subtract(b, q, out=r)
+    rn = float(np.linalg.norm(r))
+    history = [rn / norm]
+    yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
+    it = 0
+    for _restart in range(4):
+        if rn <= target or it >= maxiter:
+            break
+        rz = h.precondition(r, z)
+        p[...] = z
+        while it < maxiter:
+            pq = F.apply(p, q)
+            if not pq > 0:
+                break
+            rn = float(np.sqrt(K.update_xr(yf, rf, pf, qf, rz / pq)))
+            it += 1
+            history.append(rn / norm)
+            if rn <= target:
+                break
+            rz_new = h.precondition(r, z)
+            K.update_p(pf, zf, rz_new / rz)
+            rz = rz_new
+        # the recursive residual can drift from the true one at tight tolerances
+        F.apply(y, q)
+        np.subtract(b, q, out=r)
+        rn = float(np.linalg.norm(r))
+        history[-1] = rn / norm
+    converged = rn <= target
+    if not converged:
+        warnings.warn(
+            f"multigrid stopped after {it} iterations at relative residual "
+            f"{rn / norm:.3g} > tol={tol:.3g}",
+            ConvergenceWarning,
+            stacklevel=3,
+        )
+    base = np.where(net.fixed, net.v_fixed, net.high).astype(np.float64)
+    if h.structured:
+        phi = base + y.reshape(net.shape)
+    else:
+        phi = base
+        phi[net.unknown] += y
+    info = {
+        "iterations": it,
+        "history": history,
+        "converged": converged,
+        "levels": h.sizes,
+    }
+    return phi, info
