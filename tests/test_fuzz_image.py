@@ -1,0 +1,172 @@
+"""Fuzzing the image map reader (``rg.load_map`` on PGM and PNG files) and the CLI on it.
+
+Seeds are windows of the real ROS maps in ``../shared/maps/ros`` (read at
+test time), PNGs made from them in several colour modes, and small hand-made
+files.  Mutated PNGs get their chunk checksums recomputed so that the
+mutations reach the decoder.  Results are compared with map_server's pixel
+rule applied to Pillow's own decoding.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _fuzz as fz
+
+pytestmark = pytest.mark.maps
+
+
+@pytest.fixture(scope="module")
+def pgm_seeds(maps_dir):
+    pgms = sorted((maps_dir / "ros").glob("*/*.pgm"))
+    # the CI run uses 160 x 160 windows of the real maps (plus one whole small map);
+    # benchmarks/fuzz_long.py mutates the full-size files
+    small = [p.read_bytes() for p in pgms if p.stat().st_size < 10_000]
+    return small + [fz.crop_pgm(p) for p in pgms] + fz.image_seeds(maps_dir, "PPM")[-4:]
+
+
+@pytest.fixture(scope="module")
+def png_seeds(maps_dir):
+    return fz.image_seeds(maps_dir, "PNG")
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz_image")
+
+
+@pytest.mark.slow
+@settings(max_examples=fz.CI_CASES)
+@given(data=st.data())
+def test_mutated_pgm(pgm_seeds, workdir, data):
+    fz.draw_and_run(data, fz.PGM, pgm_seeds, workdir)
+
+
+@pytest.mark.slow
+@settings(max_examples=fz.CI_CASES)
+@given(data=st.data())
+def test_mutated_png(png_seeds, workdir, data):
+    fz.draw_and_run(data, fz.PNG, png_seeds, workdir)
+
+
+PGM_TEMPLATES = [
+    b"P5\n{} {}\n255\n\x00\x01\x02\x03\x04\x05",
+    b"P5\n3 2\n{}\n\x00\x01\x02\x03\x04\x05\x06\x07\x08\x09\x0a\x0b",
+    b"P2\n3 2\n255\n{} {} {}\n{} 0 0\n",
+    b"P{}\n3 2\n255\n\x00\x01\x02\x03\x04\x05",
+    b"P5 {} 2 255 \x00\x01\x02\x03\x04\x05",
+]
+
+
+@settings(max_examples=150)
+@given(blob=fz.garbage(PGM_TEMPLATES), cli=st.booleans())
+def test_generated_garbage_pgm(workdir, blob, cli):
+    fz.record(fz.run_case(fz.PGM, blob, workdir, cli=cli), fz.PGM.name).check()
+
+
+@settings(max_examples=100)
+@given(w=st.integers(1, 30), h=st.integers(1, 30), depth=st.sampled_from([1, 2, 4, 8, 16]),
+       colour=st.sampled_from([0, 2, 3, 4, 6]), seed=st.integers(0, 2**32 - 1))
+def test_generated_png_headers(workdir, w, h, depth, colour, seed):
+    """PNG headers of every bit depth and colour type (many combinations invalid), with
+    random pixel data of roughly the right size."""
+    rng = np.random.default_rng(seed)
+    channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}[colour]
+    row = 1 + (w * channels * depth + 7) // 8
+    raw = rng.integers(0, 256, h * row, dtype=np.uint8)
+    raw[::row] = 0  # filter type "none" on every row
+    blob = fz.png_bytes(w, h, bit_depth=depth, colour=colour, pixels=raw.tobytes())
+    fz.record(fz.run_case(fz.PNG, blob, workdir), fz.PNG.name).check()
+
+
+@settings(max_examples=60)
+@given(w=st.integers(1, 40), h=st.integers(1, 40), seed=st.integers(0, 2**32 - 1),
+       mode=st.sampled_from(["L", "LA", "RGB", "RGBA", "1", "I;16"]),
+       fmt=st.sampled_from(["PNG", "PPM"]))
+def test_valid_images_follow_map_servers_rule(workdir, w, h, seed, mode, fmt):
+    """Images of every plain mode read as map_server would classify their pixels."""
+    if fmt == "PPM" and mode in ("LA", "RGBA"):
+        mode = "L"
+    rng = np.random.default_rng(seed)
+    grey = rng.choice([0, 50, 100, 180, 205, 230, 254, 255], (h, w)).astype(np.uint8)
+    if mode == "I;16":
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        Image.fromarray(grey.astype(np.uint16) * 257).save(buf, format=fmt)
+        blob = buf.getvalue()
+    else:
+        blob = fz._pil_bytes(grey, mode, fmt)
+    target = fz.PNG if fmt == "PNG" else fz.PGM
+    o = fz.run_case(target, blob, workdir)
+    o.check()
+    assert o.accepted
+
+
+@pytest.mark.parametrize("header", [
+    b"P5\n1000000000 1000000000\n255\n",
+    b"P5\n4294967295 1\n255\n",
+    b"P2\n100000 100000\n255\n0 0 0\n",
+    fz.png_bytes(2**31 - 1, 2**31 - 1),
+    fz.png_bytes(100_000, 100_000, pixels=b"\x00" * 1000),
+    fz.png_bytes(60_000, 1, bit_depth=16, colour=6),
+], ids=["pgm-1e9", "pgm-wide", "pgm-ascii", "png-2^31", "png-1e5", "png-rgba16"])
+def test_huge_declared_size_is_refused_before_allocation(tmp_path, header):
+    """Run in a subprocess whose address space is capped a little above what it has
+    mapped once its imports are done: a reader that allocated the declared size would
+    die with MemoryError instead of refusing the file."""
+    suffix = ".png" if header.startswith(b"\x89PNG") else ".pgm"
+    p = tmp_path / f"huge{suffix}"
+    p.write_bytes(header)
+    code = textwrap.dedent(f"""
+        import resource, resistgrid as rg
+        import resistgrid.io, PIL.Image, PIL.PngImagePlugin, PIL.PpmImagePlugin
+        with open("/proc/self/status") as fh:
+            vm = next(int(l.split()[1]) * 1024 for l in fh if l.startswith("VmSize"))
+        resource.setrlimit(resource.RLIMIT_AS, (vm + (300 << 20), vm + (300 << 20)))
+        try:
+            rg.load_map({str(p)!r})
+        except rg.GridError as e:
+            print(type(e).__name__, "|", e)
+        except MemoryError:
+            print("MemoryError")
+        else:
+            print("accepted")
+    """)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, env={"OPENBLAS_NUM_THREADS": "1", "PATH": "/usr/bin:/bin",
+                                          "PYTHONPATH": str(Path(__file__).resolve().parents[1])})
+    assert res.returncode == 0, res.stderr
+    kind, _, message = res.stdout.strip().partition(" | ")
+    assert kind in ("ProblemTooLargeError", "MapFormatError"), res.stdout
+    assert str(p) in message
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="a PGM whose maxval is not 255 or 65535 goes through "
+                   "Pillow's pure-Python PPM decoder, about 0.3 Mpx/s: large maps take many "
+                   "seconds (io.py)")
+def test_an_odd_maxval_pgm_reads_within_the_hang_bound(tmp_path):
+    w, h = 2000, 1500
+    data = np.random.default_rng(0).integers(0, 1000, (h, w)).astype(">u2")
+    p = tmp_path / "odd.pgm"
+    p.write_bytes(b"P5\n%d %d\n1000\n" % (w, h) + data.tobytes())
+    o = fz.run_case(fz.PGM, p.read_bytes(), tmp_path)
+    o.check()
+
+
+@pytest.mark.parametrize("path", fz.corpus("image"), ids=lambda p: p.name)
+def test_regression_corpus(tmp_path, path):
+    target = fz.PNG if path.suffix == ".png" else fz.PGM
+    fz.run_case(target, path.read_bytes(), tmp_path, cli=True).check()

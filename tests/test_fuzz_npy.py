@@ -1,0 +1,112 @@
+"""Fuzzing ``.npy`` label arrays: the CLI's ``load_grid``, ``rg.Grid`` on the loaded
+array, and ``resistgrid solve``.
+
+Seeds are label arrays of many dtypes and layouts and windows of real maps
+(``../shared/maps``, converted at test time).  Whatever ``np.load`` reads is
+judged independently: a valid label array (integers 0-3, any dimension, not
+empty) must come back exactly, anything else must be refused.
+"""
+
+from __future__ import annotations
+
+import sys
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _fuzz as fz
+
+import resistgrid as rg
+from resistgrid.cli import main
+
+TARGET = fz.NPY
+
+
+@pytest.fixture(scope="module")
+def seeds(maps_dir):
+    return fz.npy_seeds(maps_dir)
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    return tmp_path_factory.mktemp("fuzz_npy")
+
+
+@pytest.mark.maps
+@pytest.mark.slow
+@settings(max_examples=fz.CI_CASES)
+@given(data=st.data())
+def test_mutated_npy(seeds, workdir, data):
+    fz.draw_and_run(data, TARGET, seeds, workdir)
+
+
+_DTYPES = st.one_of(hnp.integer_dtypes(), hnp.unsigned_integer_dtypes(), hnp.floating_dtypes(),
+                    hnp.boolean_dtypes(), hnp.complex_number_dtypes(),
+                    hnp.datetime64_dtypes(), hnp.byte_string_dtypes(max_len=3))
+
+
+@settings(max_examples=200)
+@given(arr=hnp.arrays(_DTYPES, hnp.array_shapes(min_dims=0, max_dims=4, min_side=0,
+                                                 max_side=6)),
+       small=st.booleans(), fortran=st.booleans())
+def test_arbitrary_arrays(workdir, arr, small, fortran):
+    """Any array np.save writes: labels come back exactly, the rest is refused."""
+    if small and arr.dtype.kind in "iuf":
+        arr = np.abs(np.nan_to_num(arr.real if arr.dtype.kind == "c" else arr)) % 4
+        arr = arr.astype(arr.dtype)
+    if fortran:
+        arr = np.asfortranarray(arr)
+    o = fz.record(fz.run_case(TARGET, fz.npy_bytes(arr), workdir, cli=True), TARGET.name)
+    o.check()
+
+
+@pytest.mark.parametrize("shape", ["(1000000000000,)", "(1000000, 1000000)",
+                                   "(4294967296, 4294967296, 8)", "(99999999999999999999,)"])
+@pytest.mark.parametrize("descr", ["'|i1'", "'<i8'", "'<f8'"])
+def test_huge_declared_shape_is_refused_before_allocation(tmp_path, shape, descr):
+    header = f"{{'descr': {descr}, 'fortran_order': False, 'shape': {shape}, }}"
+    header = header.ljust(118) + "\n"
+    p = tmp_path / "huge.npy"
+    p.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode()
+                  + b"\x00" * 64)
+    tracemalloc.start()
+    try:
+        with pytest.raises(rg.GridError) as exc:
+            TARGET.read(p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert isinstance(exc.value, (rg.ProblemTooLargeError, rg.MapFormatError))
+    assert str(p) in str(exc.value)
+    assert peak < 16 << 20
+    assert main(["solve", str(p), "--out", str(tmp_path / "phi.npy")]) == 2
+
+
+def test_a_pickle_is_never_loaded(tmp_path):
+    p = tmp_path / "evil.npy"
+    np.save(p, np.array([{"x": 1}], dtype=object), allow_pickle=True)
+    with pytest.raises(rg.MapFormatError, match=r"evil\.npy"):
+        TARGET.read(p)
+
+
+@pytest.mark.xfail(strict=True, reason="io.py: a malformed .npy header is reported with "
+                   "numpy's parser text, which holds an object address (<ast.Name object at "
+                   "0x...>) instead of the bad value")
+def test_a_malformed_header_message_shows_the_bad_value(tmp_path):
+    header = "{'descr': '<i8', 'fortran_order': False, 'shape': (-inf, 7), }".ljust(118) + "\n"
+    p = tmp_path / "bad.npy"
+    p.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode())
+    with pytest.raises(rg.MapFormatError) as exc:
+        TARGET.read(p)
+    assert " at 0x" not in str(exc.value)
+
+
+@pytest.mark.parametrize("path", fz.corpus("npy"), ids=lambda p: p.name)
+def test_regression_corpus(tmp_path, path):
+    fz.run_case(TARGET, path.read_bytes(), tmp_path, cli=True).check()
