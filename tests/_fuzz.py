@@ -1016,10 +1016,17 @@ def garbage(templates: Sequence[bytes]) -> st.SearchStrategy:
     return st.one_of(st.binary(max_size=3000), from_template())
 
 
-def corpus(reader: str) -> list[Path]:
-    """The committed regression files of one reader (``tests/data/fuzz/<reader>/``)."""
+def corpus(reader: str, xfail: dict[str, str] | None = None) -> list:
+    """The committed regression files of one reader (``tests/data/fuzz/<reader>/``) as
+    pytest parameters; ``xfail`` maps a file name to the reason it still fails."""
+    import pytest
+
     folder = CORPUS / reader
-    return sorted(p for p in folder.iterdir() if p.is_file()) if folder.is_dir() else []
+    files = sorted(p for p in folder.iterdir() if p.is_file()) if folder.is_dir() else []
+    xfail = xfail or {}
+    return [pytest.param(p, id=p.name, marks=[pytest.mark.xfail(strict=True,
+                                                                reason=xfail[p.name])]
+                         if p.name in xfail else []) for p in files]
 
 
 def crop_pgm(src: Path, size: int = 160) -> bytes:

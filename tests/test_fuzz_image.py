@@ -166,7 +166,7 @@ def test_an_odd_maxval_pgm_reads_within_the_hang_bound(tmp_path):
     o.check()
 
 
-@pytest.mark.parametrize("path", fz.corpus("image"), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", fz.corpus("image"))
 def test_regression_corpus(tmp_path, path):
     target = fz.PNG if path.suffix == ".png" else fz.PGM
     fz.run_case(target, path.read_bytes(), tmp_path, cli=True).check()

@@ -108,6 +108,6 @@ def test_huge_declared_size_is_refused_before_allocation(tmp_path, height, width
     assert peak < 16 << 20  # nothing of the declared size was allocated
 
 
-@pytest.mark.parametrize("path", fz.corpus("movingai"), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", fz.corpus("movingai"))
 def test_regression_corpus(tmp_path, path):
     fz.run_case(TARGET, path.read_bytes(), tmp_path, cli=True).check()

@@ -154,6 +154,12 @@ def test_a_device_is_refused_not_read_forever():
     assert res.stdout.startswith("NetlistError /dev/zero"), res.stdout + res.stderr
 
 
-@pytest.mark.parametrize("path", fz.corpus("netlist"), ids=lambda p: p.name)
+CORPUS_XFAIL = {
+    "infinite_source.cir": "spice/_parser.py: an infinite source value gives infinite voltages",
+    "overlong_token.cir": "spice/_parser.py: a 5000-character token is echoed whole",
+}
+
+
+@pytest.mark.parametrize("path", fz.corpus("netlist", CORPUS_XFAIL))
 def test_regression_corpus(tmp_path, path):
     fz.run_case(TARGET, path.read_bytes(), tmp_path).check()

@@ -107,6 +107,6 @@ def test_a_malformed_header_message_shows_the_bad_value(tmp_path):
     assert " at 0x" not in str(exc.value)
 
 
-@pytest.mark.parametrize("path", fz.corpus("npy"), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", fz.corpus("npy"))
 def test_regression_corpus(tmp_path, path):
     fz.run_case(TARGET, path.read_bytes(), tmp_path, cli=True).check()

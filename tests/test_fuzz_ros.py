@@ -100,7 +100,7 @@ def test_a_bad_value_names_its_line(workdir, key, value):
         assert f"line {k + 1}" in o.message, o.message
 
 
-@pytest.mark.parametrize("path", fz.corpus("ros"), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", fz.corpus("ros"))
 def test_regression_corpus(workdir, path):
     fz.run_case(TARGET, path.read_bytes(), workdir, cli=True).check()
 

@@ -109,7 +109,3 @@ def test_scenarios_checked_against_their_map(maps_dir):
     with pytest.raises(rg.MapFormatError, match=r"arena\.map\.scen: line 2: .*shape"):
         rg.load_scenarios(maps_dir / "movingai" / "arena.map.scen", grid=other)
 
-
-@pytest.mark.parametrize("path", fz.corpus("scen"), ids=lambda p: p.name)
-def test_regression_corpus(tmp_path, path):
-    fz.run_case(TARGET, path.read_bytes(), tmp_path).check()

@@ -1,0 +1,1 @@
+image: lse_arena.pgmresolution: 0.1origin: True 0.0, 0.0]negate: 0occupied_thresh: 0.65free_thresh: 0.196
