@@ -1324,7 +1324,7 @@ class Planner:
     (the capacitance-matrix method), instead of a new factorisation.  For a
     Dirichlet query the hitting probability ``u`` itself is driven (goals at
     1, every other rail at 0), whose entries keep their relative precision;
-    cells where it falls below 1e-200 are finished by the level scheme.
+    cells where it falls below 1e-280 are finished by the level scheme.
 
     Examples
     --------
@@ -1388,14 +1388,14 @@ class Planner:
                             warn_flat=False)
         is_goal = lab[new] == GOAL
         if robust:
-            from .precision import RobustField, level_scheme
+            from .precision import DEFAULT_THRESHOLD, RobustField, level_scheme
 
             x = base.drive(terms, np.where(is_goal, 1.0, 0.0), base.u0)
             keep = np.ones(base.A.shape[0], dtype=bool)
             keep[terms] = False
             conn = goal_connected(net).ravel()[base.free]
-            Lr, sizes = level_scheme(base.A[keep][:, keep], x[keep], conn[keep], 1e-200,
-                                     ndim=grid_q.ndim)
+            Lr, sizes = level_scheme(base.A[keep][:, keep], x[keep], conn[keep],
+                                     DEFAULT_THRESHOLD, ndim=grid_q.ndim)
             log_u = np.full(grid_q.size, -np.inf)
             log_u[lab == GOAL] = 0.0
             cells = np.flatnonzero(base.free)[keep]

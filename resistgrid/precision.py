@@ -25,7 +25,11 @@ from .network import BCS, WALLS, Network, build_network, pair_indices
 from .paths import goal_connected
 from .solvers._direct import factorize
 
-__all__ = ["RobustField", "level_scheme", "solve_robust"]
+__all__ = ["DEFAULT_THRESHOLD", "RobustField", "level_scheme", "solve_robust"]
+
+#: Acceptance threshold of the level scheme: each level reaches about 280
+#: decades deeper, 28 decades above float64's underflow.
+DEFAULT_THRESHOLD = 1e-280
 
 
 @dataclass(eq=False, repr=False)
@@ -55,7 +59,7 @@ class RobustField(Field):
     log_u: np.ndarray | None = None
     levels: int = 1
     level_sizes: list = field(default_factory=list)
-    threshold: float = 1e-200
+    threshold: float = DEFAULT_THRESHOLD
 
     @property
     def log10_u(self) -> np.ndarray:
@@ -197,7 +201,7 @@ def solve_robust(
     wall: str = "fixed",
     high: float = 1.0,
     low: float = 0.0,
-    threshold: float = 1e-200,
+    threshold: float = DEFAULT_THRESHOLD,
     network: Network | None = None,
 ) -> RobustField:
     """Solve for :math:`\\ln u`, keeping every digit however small ``u`` gets.
@@ -254,7 +258,7 @@ def solve_robust(
     >>> g = rg.gallery.corridor(1200)           # u ~ 0.268**n along it (2 - sqrt 3)
     >>> f = rg.solve_robust(g)
     >>> f.levels, bool(np.isfinite(f.log_u[1, 1:1201]).all())
-    (4, True)
+    (3, True)
     >>> round(float(f.log10_u[1, 1200]), 1)
     -685.8
     >>> float(f.phi[1, 1200])                   # the plain potential is flat there
