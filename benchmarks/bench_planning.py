@@ -182,7 +182,8 @@ def part_scenarios(args, rng):
             s = np.ravel_multi_index(q.start, grid.shape)
             g = np.ravel_multi_index(q.goal, grid.shape)
             dist8 = dijkstra(g8, directed=False, indices=s)
-            d8_ok += abs(dist8[g] - q.optimal_length) < 1e-3
+            # the files print 2-6 decimals: agree to their rounding
+            d8_ok += abs(dist8[g] - q.optimal_length) <= max(5e-3, 1e-5 * q.optimal_length)
             d4.append(dijkstra(g4, directed=False, indices=s)[g])
         t_dij = (time.perf_counter() - t0) / (2 * len(queries))
         row_base = [name, "x".join(map(str, grid.shape)), len(queries)]
@@ -216,8 +217,8 @@ def part_scenarios(args, rng):
           "shortest path (the network's own graph; >= 1). 'init' is the one-off "
           "factorisation of the map's circuit (s); 'per query' includes driving the goal "
           "(and start), the level scheme where needed and the streamline (ms). Dijkstra: "
-          "single-source all-distances per query, its 8-connected lengths checked against "
-          "the .scen file.\n")
+          "single-source all-distances per query; 'success' counts its 8-connected lengths "
+          "that agree with the .scen file to the file's rounding.\n")
     print(table(["map", "shape", "queries", "method", "success", "streamline/octile",
                  "current/4-conn.", "init (s)", "per query (ms)"], rows))
 

@@ -97,6 +97,9 @@ class _Faces:
 
 _FACE_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
+#: Potential differences below this fraction of the rail voltages are rounding noise.
+_NOISE = 1e-13
+
 
 def _conducts(net: Network) -> tuple[list[np.ndarray], list]:
     """Per axis, pair masks of conducting edges and (lo, hi) wall masks."""
@@ -259,6 +262,20 @@ def _build_faces(fld, representation: str) -> _Faces:
         dp, dm = _phi_faces(fld.dirichlet.phi, fld.dirichlet.network, sign)
         npl, nm = _phi_faces(fld.neumann.phi, fld.neumann.network, sign)
         vplus, vminus = k * dp + (1 - k) * npl, k * dm + (1 - k) * nm
+        if representation == "blend_log":
+            # where the Neumann circuit carries no current (dead ends; everywhere for
+            # k = 1) the descent is the Dirichlet part's alone: take it in the
+            # relative form.  Neumann differences at the rounding level of the rails
+            # count as no current.
+            tol = _NOISE * max(abs(net.high), abs(net.low), abs(net.high - net.low))
+            npl = np.where(np.abs(npl) <= tol, 0.0, npl)
+            nm = np.where(np.abs(nm) <= tol, 0.0, nm)
+            vplus, vminus = k * dp + (1 - k) * npl, k * dm + (1 - k) * nm
+            rob = fld._robust_dirichlet
+            rp, rm = _log_faces(np.asarray(rob.log_u, dtype=np.float64), rob.network)
+            still = ((npl == 0) & (nm == 0)).all(axis=0) if k < 1 else np.ones(shape, bool)
+            vplus = np.where(still, rp, vplus)
+            vminus = np.where(still, rm, vminus)
     else:
         vplus, vminus = _phi_faces(fld.phi, net, sign)
     labels = fld.grid.labels
@@ -279,6 +296,8 @@ def _build_faces(fld, representation: str) -> _Faces:
 
 
 def _representation(fld) -> str:
+    if getattr(fld, "_robust_dirichlet", None) is not None:
+        return "blend_log"
     return "log_u" if getattr(fld, "log_u", None) is not None else "phi"
 
 
@@ -610,8 +629,10 @@ class Path:
     start, goal : tuple of int
         Start cell and the goal cell reached (None unless reached).
     method : {"streamline", "current"}
-    representation : {"phi", "log_u"}
-        Which form of the potential was descended.
+    representation : {"phi", "log_u", "blend_log"}
+        Which form of the potential was descended (``"blend_log"``: a k-blend
+        whose Dirichlet part is taken in the log form where the Neumann part
+        carries no current).
     message : str
         Why a path stalled or has no goal ("" when reached).
     field : Field
@@ -760,13 +781,29 @@ def _no_path(fld, used, fc: _Faces, start_cell, flat: int, x0, method) -> Path |
 
 
 def _needs_robust(fld) -> bool:
-    """A plain Dirichlet field whose float64 potential has lost the descent
-    somewhere in the goal-connected free space."""
-    if _representation(fld) != "phi" or fld.bc != "dirichlet":
+    """A plain Dirichlet field (or a k > 0 blend) whose float64 potential has
+    lost the descent somewhere in the goal-connected free space."""
+    blend = getattr(fld, "dirichlet", None) is not None
+    if _representation(fld) != "phi" or (fld.bc != "dirichlet" and not blend):
+        return False
+    if blend and (fld.k == 0 or fld.dirichlet.bc != "dirichlet"):
         return False
     fc = descent_faces(fld)
     ok = ((fc.vplus > 0) | (fc.vminus < 0)).any(axis=0)
     return bool((fc.connected & ~ok).any())
+
+
+def _robust_blend(fld):
+    """A copy of a k-blend that descends its Dirichlet part in the log form
+    wherever the Neumann part carries no current (cached on the field)."""
+    import copy
+
+    per_field = _FACE_CACHE.setdefault(fld, {})
+    if "robust_blend" not in per_field:
+        twin = copy.copy(fld)
+        twin._robust_dirichlet = _robust_companion(fld.dirichlet)
+        per_field["robust_blend"] = twin
+    return per_field["robust_blend"]
 
 
 def _robust_companion(fld):
@@ -785,14 +822,18 @@ def _robust_companion(fld):
 def _choose_field(fld, robust):
     check_choice("robust", robust if isinstance(robust, str) else str(robust),
                  ("auto", "True", "False"))
+    blend = getattr(fld, "dirichlet", None) is not None
     if robust is True or robust == "True":
         if _representation(fld) == "phi":
+            if blend and fld.k > 0:
+                return _robust_blend(fld)
             if fld.bc != "dirichlet":
-                raise GridError(f"robust=True needs a Dirichlet field; got bc={fld.bc!r}")
+                raise GridError("robust=True needs a Dirichlet field or a blend with k > 0; "
+                                f"got bc={fld.bc!r}")
             return _robust_companion(fld)
         return fld
     if robust == "auto" and _needs_robust(fld):
-        return _robust_companion(fld)
+        return _robust_blend(fld) if blend else _robust_companion(fld)
     return fld
 
 
@@ -855,8 +896,10 @@ def streamline(
         float64 potential has lost the descent at some goal-connected cell
         (``phi`` rounded to the high rail); then descend the precision-robust
         potential of the same problem (:func:`resistgrid.solve_robust`,
-        computed once and cached on the field).  ``True``: always the robust
-        potential.  ``False``: never.
+        computed once and cached on the field).  A k-blend (k > 0) that lost
+        the descent somewhere takes its Dirichlet part in that form wherever
+        its Neumann part carries no current (dead ends; everywhere for
+        k = 1).  ``True``: always the robust form.  ``False``: never.
     substeps : int, keyword-only
         Points recorded per cell crossed (>= 1); they lie on the exact curve.
     max_cells : int, optional, keyword-only
@@ -942,7 +985,7 @@ def _current_faces(fld):
         return per_field["currents"]
     shape = tuple(fld.phi.shape)
     nd = len(shape)
-    if _representation(fld) == "log_u":
+    if _representation(fld) in ("log_u", "blend_log"):
         fc = descent_faces(fld)
         gp = np.zeros((nd,) + shape)
         gm = np.zeros((nd,) + shape)

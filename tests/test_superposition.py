@@ -174,3 +174,25 @@ def test_blend_refuses_mismatched_fields():
         rg.blend(d, other, 0.5)
     with pytest.raises(rg.GridError, match="dirichlet and a neumann"):
         rg.blend(n, d, 0.5)
+
+
+@pytest.mark.parametrize("k", [0.5, 1.0])
+def test_blend_reaches_from_every_cell_where_both_parts_are_flat(k):
+    """A walled maze: the Neumann part has no high node (flat at the goal rail)
+    and the Dirichlet part rounds to the rail after ~27 cells; the descent then
+    takes the Dirichlet part in the log form."""
+    import warnings
+
+    grid = rg.gallery.maze(20, seed=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        f = rg.solve(grid, k=k, method="direct")
+    cells = np.argwhere(goal_connected(f.neumann.network))
+    plain = [rg.streamline(f, tuple(c), robust=False).status for c in cells[::13]]
+    assert plain.count("stalled") > 0
+    for c in cells:
+        p = rg.streamline(f, tuple(c))
+        assert p.status == "reached" and p.representation == "blend_log"
+        _check_free(p, grid)
+    for c in cells[::5]:
+        assert rg.current_path(f, tuple(c)).status == "reached"
