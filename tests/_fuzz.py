@@ -854,7 +854,9 @@ def _check_npy(result, path, data) -> None:
 
 
 NPY = Target(name="npy", suffix=".npy", read=_read_npy_both, text=False,
-             validate=_check_npy, reference=reference_npy, compare=_same_labels)
+             validate=_check_npy, reference=reference_npy, compare=_same_labels,
+             known=((r"not one short line",
+                     r"not a valid \.npy file \((Cannot parse header|Header info length)"),))
 
 
 def npy_bytes(arr: np.ndarray, **kw) -> bytes:

@@ -158,7 +158,7 @@ def test_huge_declared_size_is_refused_before_allocation(tmp_path, header):
                    "Pillow's pure-Python PPM decoder, about 0.3 Mpx/s: large maps take many "
                    "seconds (io.py)")
 def test_an_odd_maxval_pgm_reads_within_the_hang_bound(tmp_path):
-    w, h = 2000, 1500
+    w, h = 3000, 2000
     data = np.random.default_rng(0).integers(0, 1000, (h, w)).astype(">u2")
     p = tmp_path / "odd.pgm"
     p.write_bytes(b"P5\n%d %d\n1000\n" % (w, h) + data.tobytes())

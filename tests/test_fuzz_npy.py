@@ -107,6 +107,24 @@ def test_a_malformed_header_message_shows_the_bad_value(tmp_path):
     assert " at 0x" not in str(exc.value)
 
 
+@pytest.mark.xfail(strict=True, reason="io.py: numpy's header error is passed on whole: a "
+                   "header over 10000 bytes gives a three-line message, an unparsable one "
+                   "the header's full text (up to 65535 characters)")
+@pytest.mark.parametrize("name", ["header_over_10000_bytes.npy",
+                                  "garbled_magic_long_message.npy"])
+def test_a_bad_header_gives_one_short_line(tmp_path, name):
+    data = (fz.CORPUS / "npy" / name).read_bytes()
+    fz.run_case(fz.Target(**{**vars(TARGET), "known": ()}), data, tmp_path, cli=True).check()
+
+
+def test_the_cli_prints_one_line_even_for_a_multi_line_message(tmp_path, capsys):
+    p = tmp_path / "long_header.npy"
+    p.write_bytes((fz.CORPUS / "npy" / "header_over_10000_bytes.npy").read_bytes())
+    assert main(["solve", str(p), "--out", str(tmp_path / "phi.npy")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("resistgrid: error: ") and str(p) in err
+
+
 @pytest.mark.parametrize("path", fz.corpus("npy"))
 def test_regression_corpus(tmp_path, path):
     fz.run_case(TARGET, path.read_bytes(), tmp_path, cli=True).check()

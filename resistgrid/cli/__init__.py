@@ -8,6 +8,7 @@ exit status 2; an interrupt exits with status 130.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import warnings
 
@@ -51,10 +52,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(text) -> str:
+    """A message on one line (a library's multi-line text joined with spaces)."""
+    return re.sub(r"\s*\n\s*", " ", str(text)).strip()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``resistgrid`` console script."""
     def show(message, category, *_args, **_kwargs):
-        print(f"resistgrid: warning: {message}", file=sys.stderr)
+        print(f"resistgrid: warning: {_one_line(message)}", file=sys.stderr)
 
     try:
         # inside the try, so that Ctrl-C while the subcommands load exits cleanly too
@@ -64,10 +70,10 @@ def main(argv: list[str] | None = None) -> int:
             warnings.showwarning = show
             return int(args.func(args) or 0)
     except ResistGridError as exc:
-        print(f"resistgrid: error: {exc}", file=sys.stderr)
+        print(f"resistgrid: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except (OSError, MemoryError) as exc:
-        print(f"resistgrid: error: {exc}", file=sys.stderr)
+        print(f"resistgrid: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("resistgrid: interrupted; no partial output was written", file=sys.stderr)
