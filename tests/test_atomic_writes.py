@@ -241,6 +241,20 @@ from resistgrid.plotting import save_figure
 save_figure(f.plot(), "field.png"); outputs.append("field.png")
 if hasattr(rg.spice, "write_netlist"):
     rg.spice.write_netlist(g, "grid.cir"); outputs.append("grid.cir")
+from resistgrid.cli import build_parser
+commands = build_parser()._subparsers._group_actions[0].choices
+runs = {
+    "netlist": (["netlist", "u.npy", "--goal", "12,21", "--out", "cli.cir"], ["cli.cir"]),
+    "plan": (["plan", "u.npy", "--start", "2,2", "--goal", "12,21", "--plot", "plan.png"],
+             ["plan.png"]),
+    "study": (["study", "sweep", "u.npy", "--trials", "1", "--starts", "3", "--results",
+               "study.csv", "--param", "tolerance=0,0.05", "--plot", "tolerance", "--png",
+               "study.png"], ["study.csv", "study.png"]),
+}
+for name, (argv, outs) in runs.items():
+    if name in commands:
+        assert main(argv) in (0, 1), argv  # plan exits 1 when no path is found
+        outputs += outs
 json.dump({"opened": opened, "outputs": outputs}, sys.stdout)
 """
 
