@@ -129,3 +129,54 @@ def test_ctrl_c_while_the_output_is_written(tmp_path):
             break
         save_npy(target, old_arr)
     assert caught, "SIGINT never arrived while the output was being written"
+
+
+#: The CLI with the sweep saving its results after every finished chunk of trials
+#: (instead of every 10 s), so that the test sees progress in the results file.
+_CLI_CHECKPOINTS = ("import sys; import resistgrid.study as s; "
+                    "s.monte_carlo.__kwdefaults__['checkpoint'] = 0.0; "
+                    "from resistgrid.cli import main; print('ready', flush=True); "
+                    "sys.exit(main(sys.argv[1:]))")
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_sweep_and_the_same_command_resumes_it(tmp_path):
+    import resistgrid as rg
+
+    if not hasattr(rg, "study") or not hasattr(rg.study, "monte_carlo"):
+        pytest.skip("no Monte Carlo sweeps in this build")
+    np.save(tmp_path / "u.npy", rg.gallery.u_trap(32).labels)
+    trials = 40
+    sweep = ["study", "sweep", "u.npy", "--trials", str(trials), "--starts", "10",
+             "--param", "tolerance=0.01,0.05", "--seed", "3"]
+    results = tmp_path / "part.csv"
+    proc = subprocess.Popen([sys.executable, "-c", _CLI_CHECKPOINTS, *sweep, "--results",
+                             "part.csv"], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if results.exists() and len(results.read_text().splitlines()) > 5:
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, "the sweep finished before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    rc, _, err = _finish(proc)
+    assert rc == 130 and "Traceback" not in err
+    assert len(err.splitlines()) == 1 and err.startswith("resistgrid: "), err
+    done = rg.study.StudyResults.read_csv(results)  # whole and readable
+    assert 5 <= len(done) < 2 * trials
+    kept = results.read_text().splitlines()[1:]
+    # the same command again: only the missing trials are run
+    res = subprocess.run([sys.executable, "-m", "resistgrid", *sweep, "--results", "part.csv"],
+                         cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    final = results.read_text().splitlines()
+    assert len(final) == 1 + 2 * trials
+    assert set(kept) <= set(final[1:])
+    # and the result is the one an uninterrupted sweep gives, byte for byte
+    res = subprocess.run([sys.executable, "-m", "resistgrid", *sweep, "--results", "full.csv"],
+                         cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "full.csv").read_bytes() == results.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["full.csv", "part.csv", "u.npy"]
