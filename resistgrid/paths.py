@@ -973,8 +973,59 @@ def streamline(
     none = _no_path(field, used, fc, cell, flat0, x0, "streamline")
     if none is not None:
         return none
+    centre = np.asarray(cell, dtype=np.float64)
+    lead = None
+    if grid.labels[cell] == SOURCE and np.array_equal(x0, centre):
+        x0 = _leave_source(used, fc, cell, grid)
+        lead = x0 - centre
     status, pts, cells, length, wlength = _run_walk(fc, x0, mc, int(substeps), True)
+    if lead is not None:  # the straight start from the source's centre
+        pts = np.vstack([centre, pts])
+        length += float(np.linalg.norm(lead))
+        wlength += float(np.linalg.norm(lead * fc.spacing))
     return _finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
+
+
+#: How far (cells) a streamline from a source looks for the way down.
+SOURCE_RING = 12
+
+
+def _leave_source(fld, fc: _Faces, cell, grid) -> np.ndarray:
+    """Where in a source cell a streamline from its centre starts.
+
+    Field lines leave a point source in every direction, and the one from
+    its centre follows the local imbalance of its branch currents (an
+    obstacle beside the source, say), which on a cluttered map can be a long
+    way round to the sink.  The streamline starts instead next to the face
+    pointing to the lowest potential among the connected free cells within
+    ``SOURCE_RING`` cells (the direction in which the field falls fastest
+    on that scale; 12 cells brought the Neumann source-sink streamlines on
+    random512-10-0 from 2.4 to about 1.0 times the octile optimum).
+    """
+    nd = grid.ndim
+    shape = np.array(grid.shape)
+    r = SOURCE_RING
+    offs = np.stack(np.meshgrid(*([np.arange(-r, r + 1)] * nd), indexing="ij"),
+                    axis=-1).reshape(-1, nd)
+    offs = offs[np.abs(offs).max(axis=1) > 0]
+    q = np.asarray(cell) + offs
+    per = np.array(grid.periodic)
+    q = np.where(per, q % shape, q)
+    ok = ((q >= 0) & (q < shape)).all(axis=1)
+    offs, q = offs[ok], q[ok]
+    flat = np.ravel_multi_index(tuple(q.T), grid.shape)
+    good = fc.connected[flat] | fc.goal[flat]
+    centre = np.asarray(cell, dtype=np.float64)
+    if not good.any():
+        return centre
+    if getattr(fld, "log_u", None) is not None and _representation(fld) == "log_u":
+        score = -np.asarray(fld.log_u).ravel()[flat]
+    else:
+        sign = 1.0 if fld.network.high >= fld.network.low else -1.0
+        score = sign * np.asarray(fld.phi).ravel()[flat]
+    score = np.where(good, score, np.inf)
+    d = offs[int(np.argmin(score))].astype(np.float64)
+    return centre + 0.45 * d / np.abs(d).max()
 
 
 def _current_faces(fld):

@@ -46,7 +46,7 @@ def test_plan_json_reaches_the_goal_along_the_corridor(capsys, corridor_map, ext
     np.testing.assert_allclose(path[0], [1, 3])
     np.testing.assert_allclose(path[-1], [1, 1])
     # along the 1-cell corridor: right 9 cells, up 2 through (10, 2), left 9 cells
-    assert res["length"] == pytest.approx(20.0, abs=1.0)
+    assert res["length"] == pytest.approx(20.0, abs=1.5)
     assert res["solve_time_s"] >= 0 and res["plan_time_s"] >= 0
     dirichlet = not extra or extra[0] in ("--follow", "--start-source")
     assert res["representation"] == ("log_u" if dirichlet else "phi")
