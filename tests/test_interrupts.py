@@ -88,6 +88,7 @@ def test_ctrl_c_at_once_after_start(tmp_path):
     """An interrupt while the subcommands are still being set up is just as clean."""
     _big_grid(tmp_path, 50)
     proc = _start(["solve", "big.npy", "--out", "phi.npy"], tmp_path)
+    time.sleep(0.05)  # past the few statements between 'ready' and main's own try
     proc.send_signal(signal.SIGINT)
     rc, _, err = _finish(proc)
     if rc == 0:  # pragma: no cover - a very fast machine finished the tiny solve first
