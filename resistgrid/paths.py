@@ -1383,6 +1383,10 @@ class _BaseSystem:
         return x
 
 
+#: Above this many driven nodes (goal cells and start) a query is factorised afresh.
+_MAX_DRIVEN = 64
+
+
 class Planner:
     """Plan many start/goal queries on one map, factorising its circuit once.
 
@@ -1481,6 +1485,15 @@ class Planner:
         net = build_network(grid_q, bc=bc, wall=self.walls[bc], high=self.high, low=self.low,
                             warn_flat=False)
         is_goal = lab[new] == GOAL
+        if terms.size > _MAX_DRIVEN:  # many driven nodes: a fresh factorisation is cheaper
+            from .precision import solve_robust
+            from .solvers import solve
+
+            if robust:
+                return solve_robust(grid_q, bc=bc, wall=self.walls[bc], high=self.high,
+                                    low=self.low, network=net)
+            return solve(grid_q, bc=bc, wall=self.walls[bc], high=self.high, low=self.low,
+                         network=net, method="direct")
         if robust:
             from .precision import DEFAULT_THRESHOLD, RobustField, level_scheme
 

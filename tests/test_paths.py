@@ -486,3 +486,15 @@ def test_planner_reaches_the_far_end_of_a_long_one_cell_maze():
     assert f.log10_u[far] < -300  # far below float64's range
     p = pl.plan(far, [(1, 1)])
     assert p.status == "reached" and p.representation == "log_u" and p.length > 400
+
+
+def test_planner_with_a_goal_region_of_many_cells_matches_a_fresh_solve():
+    room = rg.Grid(np.zeros((30, 30), dtype=np.int8)).with_obstacles(
+        np.pad(np.ones((6, 20), bool), ((12, 12), (5, 5))))
+    region = [(r, c) for r in range(0, 3) for c in range(0, 30)]  # 90 goal cells
+    f = rg.paths.Planner(room).field(region)
+    ref = rg.solve_robust(room.with_goals(region))
+    fin = np.isfinite(ref.log_u)
+    np.testing.assert_allclose(f.log_u[fin], ref.log_u[fin], rtol=1e-12, atol=1e-13)
+    p = rg.paths.Planner(room).plan((28, 15), region)
+    assert p.status == "reached" and p.goal[0] == 2
