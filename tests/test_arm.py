@@ -115,7 +115,9 @@ def test_angles_and_cells_are_inverse_and_wrap():
 
 # -- exact geometry against sampling ---------------------------------------------------
 
-coords = st.floats(-2.0, 2.0, allow_nan=False)
+# workspace coordinates in metres, resolved to a nanometre: geometry at subnormal
+# scales (a gap of 1e-183 m) would only test floating-point underflow
+coords = st.floats(-2.0, 2.0, allow_nan=False).map(lambda v: round(v, 9))
 
 
 def _sample_segment(p0, p1, k):
@@ -128,8 +130,10 @@ def _inside(pts, r, pad=0.0):
             & (pts[:, 1] >= r[1] - pad) & (pts[:, 1] <= r[3] + pad))
 
 
-@given(coords, coords, coords, coords, coords, coords, st.floats(0.0, 1.5),
-       st.floats(0.0, 1.5))
+sizes = st.floats(0.0, 1.5).map(lambda v: round(v, 9))
+
+
+@given(coords, coords, coords, coords, coords, coords, sizes, sizes)
 def test_segment_rect_intersection_brackets_sampling(x0, y0, x1, y1, rx, ry, w, h):
     rect = (rx, ry, rx + w, ry + h)
     k = 2001
