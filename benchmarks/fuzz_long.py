@@ -11,7 +11,8 @@ per-case contract of ``tests/_fuzz.py`` (the CI-sized suite,
 also goes through ``resistgrid solve`` on the command line.  Nothing stops at
 the first broken case: each is written to ``--failures DIR`` (default
 ``fuzz-failures/``) as ``<reader>-<n><suffix>`` with a ``.txt`` explaining it,
-and a table of cases, results, failures and per-case times is printed.
+and a table of cases, results, failures and per-case times is printed
+(``--keep-slowest`` also keeps each reader's slowest case there).
 Exit status 1 if any case broke the contract.
 
 The shared maps are read from ``../shared/maps`` (or ``$RESISTGRID_MAPS``).
@@ -105,6 +106,8 @@ def main(argv=None) -> int:
                     help="run every N-th case through the CLI too (0: never)")
     ap.add_argument("--failures", type=Path, default=Path("fuzz-failures"),
                     help="folder for the cases that broke the contract")
+    ap.add_argument("--keep-slowest", action="store_true",
+                    help="also write each reader's slowest case into the --failures folder")
     args = ap.parse_args(argv)
     maps = Path(os.environ.get("RESISTGRID_MAPS", ROOT.parent / "shared" / "maps"))
     if not maps.is_dir():
@@ -117,8 +120,10 @@ def main(argv=None) -> int:
         s = fuzz_target(name, args.cases, args.seed, maps, args.failures, args.cli_every)
         print(f"{s.line()}  {time.perf_counter() - t:6.1f} s", flush=True)
         print(f"    slowest case {s.slowest[0] * 1e3:.1f} ms: {s.slowest[1][:200]}")
-        args.failures.mkdir(parents=True, exist_ok=True)
-        (args.failures / f"slowest-{name}{fz.TARGETS[name].suffix}").write_bytes(s.slowest[2])
+        if args.keep_slowest:
+            args.failures.mkdir(parents=True, exist_ok=True)
+            (args.failures / f"slowest-{name}{fz.TARGETS[name].suffix}").write_bytes(
+                s.slowest[2])
         seen = set()
         for f in s.failures:
             head = f.split(": ", 2)[-1][:160]

@@ -23,8 +23,10 @@ long run (``benchmarks/fuzz_long.py``).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import io
+import os
 import re
 import signal
 import struct
@@ -468,9 +470,15 @@ def record(o: Outcome, name: str) -> Outcome:
     return o
 
 
-def stderr_report() -> None:  # pragma: no cover - used by the long run
+def stderr_report() -> None:  # pragma: no cover - a summary on request
     for s in STATS.values():
         print(s.line(), file=sys.stderr)
+
+
+if os.environ.get("RESISTGRID_FUZZ_REPORT"):  # pragma: no cover
+    # ``RESISTGRID_FUZZ_REPORT=1 pytest tests/test_fuzz_*.py`` prints the per-reader
+    # case counts and times of the CI-sized run when the session ends
+    atexit.register(stderr_report)
 
 
 # =====================================================================================
