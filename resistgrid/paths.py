@@ -997,35 +997,72 @@ def _leave_source(fld, fc: _Faces, cell, grid) -> np.ndarray:
     its centre follows the local imbalance of its branch currents (an
     obstacle beside the source, say), which on a cluttered map can be a long
     way round to the sink.  The streamline starts instead next to the face
-    pointing to the lowest potential among the connected free cells within
-    ``SOURCE_RING`` cells (the direction in which the field falls fastest
-    on that scale; 12 cells brought the Neumann source-sink streamlines on
-    random512-10-0 from 2.4 to about 1.0 times the octile optimum).
+    through which the lowest potential within ``SOURCE_RING`` steps is reached
+    (a breadth-first search through connected free cells from each outflow
+    face), displaced along that face towards that cell.  Measured on 20
+    Neumann source-sink queries: random512-10-0 2.4 -> 1.05 times the octile
+    optimum, maze512-4-0 1.08 -> 1.14.
     """
+    from collections import deque
+
     nd = grid.ndim
-    shape = np.array(grid.shape)
-    r = SOURCE_RING
-    offs = np.stack(np.meshgrid(*([np.arange(-r, r + 1)] * nd), indexing="ij"),
-                    axis=-1).reshape(-1, nd)
-    offs = offs[np.abs(offs).max(axis=1) > 0]
-    q = np.asarray(cell) + offs
-    per = np.array(grid.periodic)
-    q = np.where(per, q % shape, q)
-    ok = ((q >= 0) & (q < shape)).all(axis=1)
-    offs, q = offs[ok], q[ok]
-    flat = np.ravel_multi_index(tuple(q.T), grid.shape)
-    good = fc.connected[flat] | fc.goal[flat]
+    shape = grid.shape
     centre = np.asarray(cell, dtype=np.float64)
-    if not good.any():
-        return centre
+    flat0 = int(np.ravel_multi_index(cell, shape))
+    passable = fc.connected | fc.goal
     if getattr(fld, "log_u", None) is not None and _representation(fld) == "log_u":
-        score = -np.asarray(fld.log_u).ravel()[flat]
+        score = -np.asarray(fld.log_u).ravel()
     else:
         sign = 1.0 if fld.network.high >= fld.network.low else -1.0
-        score = sign * np.asarray(fld.phi).ravel()[flat]
-    score = np.where(good, score, np.inf)
-    d = offs[int(np.argmin(score))].astype(np.float64)
-    return centre + 0.45 * d / np.abs(d).max()
+        score = sign * np.asarray(fld.phi).ravel()
+
+    def step(c, a, d):
+        n = list(c)
+        n[a] += d
+        if not 0 <= n[a] < shape[a]:
+            if not grid.periodic[a]:
+                return None
+            n[a] %= shape[a]
+        return tuple(n)
+
+    origin = {}
+    queue = deque()
+    for a in range(nd):
+        for d, v in ((1, fc.vplus[a, flat0]), (-1, -fc.vminus[a, flat0])):
+            nb = step(cell, a, d)
+            if nb is None or v <= 0:
+                continue
+            j = int(np.ravel_multi_index(nb, shape))
+            if passable[j] and j not in origin:
+                origin[j] = (a, d)
+                queue.append((nb, 1))
+    best, face, target = np.inf, None, None
+    while queue:
+        c, depth = queue.popleft()
+        j = int(np.ravel_multi_index(c, shape))
+        if score[j] < best:
+            best, face, target = score[j], origin[j], c
+        if fc.goal[j] or depth >= SOURCE_RING:
+            continue
+        for a in range(nd):
+            for d in (1, -1):
+                nb = step(c, a, d)
+                if nb is None:
+                    continue
+                k = int(np.ravel_multi_index(nb, shape))
+                if passable[k] and k not in origin and k != flat0:
+                    origin[k] = origin[j]
+                    queue.append((nb, depth + 1))
+    if face is None:
+        return centre
+    # leave through that face, displaced along it towards the target
+    d = np.asarray(target, dtype=np.float64) - centre
+    for a in range(nd):
+        if grid.periodic[a]:
+            d[a] = (d[a] + shape[a] / 2) % shape[a] - shape[a] / 2
+    x0 = centre + 0.45 * d / max(np.abs(d).max(), 1.0)
+    x0[face[0]] = centre[face[0]] + 0.45 * face[1]
+    return x0
 
 
 def _current_faces(fld):
