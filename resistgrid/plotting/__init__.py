@@ -5,6 +5,42 @@ of the library.  Each family of figures has its own private module; result
 objects' ``.plot()`` methods delegate here.
 """
 
+from ._arm import (
+    arm_axes,
+    draw_arm,
+    draw_cspace,
+    draw_workspace,
+    plot_arm_paths,
+    plot_contact,
+    plot_map_update,
+    plot_trajectory,
+)
 from ._core import new_axes, plot_field, plot_labels, save_figure
+from ._paths import plot_normals, plot_path, plot_paths
+from ._spice import plot_angle_histogram, plot_angle_map, plot_comparison
+from ._study import plot_error_map, plot_sweep, plot_trial, plot_walks
 
-__all__ = ["new_axes", "plot_field", "plot_labels", "save_figure"]
+__all__ = [
+    "arm_axes",
+    "draw_arm",
+    "draw_cspace",
+    "draw_workspace",
+    "new_axes",
+    "plot_angle_histogram",
+    "plot_angle_map",
+    "plot_arm_paths",
+    "plot_comparison",
+    "plot_contact",
+    "plot_error_map",
+    "plot_field",
+    "plot_labels",
+    "plot_map_update",
+    "plot_normals",
+    "plot_path",
+    "plot_paths",
+    "plot_sweep",
+    "plot_trajectory",
+    "plot_trial",
+    "plot_walks",
+    "save_figure",
+]
