@@ -974,16 +974,46 @@ def streamline(
     if none is not None:
         return none
     centre = np.asarray(cell, dtype=np.float64)
-    lead = None
     if grid.labels[cell] == SOURCE and np.array_equal(x0, centre):
-        x0 = _leave_source(used, fc, cell, grid)
-        lead = x0 - centre
-    status, pts, cells, length, wlength = _run_walk(fc, x0, mc, int(substeps), True)
-    if lead is not None:  # the straight start from the source's centre
-        pts = np.vstack([centre, pts])
-        length += float(np.linalg.norm(lead))
-        wlength += float(np.linalg.norm(lead * fc.spacing))
+        best = None
+        for x in _source_exits(used, fc, cell, grid):
+            run = _run_walk(fc, x, mc, int(substeps), True)
+            lead = x - centre
+            if lead.any():  # the straight start from the source's centre
+                run = (run[0], np.vstack([centre, run[1]]), run[2],
+                       run[3] + float(np.linalg.norm(lead)),
+                       run[4] + float(np.linalg.norm(lead * fc.spacing)))
+            key = (run[0] != _REACHED, run[3])
+            if best is None or key < best[0]:
+                best = (key, run)
+        status, pts, cells, length, wlength = best[1]
+    else:
+        status, pts, cells, length, wlength = _run_walk(fc, x0, mc, int(substeps), True)
     return _finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
+
+
+def _source_exits(fld, fc: _Faces, cell, grid) -> list[np.ndarray]:
+    """Starting points in a source cell for the candidate field lines.
+
+    Field lines leave a point source in every direction and all of them
+    reach the goal; the one from its very centre follows the local imbalance
+    of its branch currents (an obstacle beside the source, say), which on a
+    cluttered map can be a long way round.  The candidates are the centre,
+    a point next to each outflow face, and one next to the face through
+    which the lowest potential within ``SOURCE_RING`` steps is reached,
+    displaced towards that cell; the streamline keeps the shortest.
+    """
+    centre = np.asarray(cell, dtype=np.float64)
+    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    out = [centre]
+    for a in range(grid.ndim):
+        for d, v in ((1, fc.vplus[a, flat0]), (-1, -fc.vminus[a, flat0])):
+            if v > 0:
+                x = centre.copy()
+                x[a] += 0.45 * d
+                out.append(x)
+    out.append(_leave_source(fld, fc, cell, grid))
+    return out
 
 
 #: How far (cells) a streamline from a source looks for the way down.
@@ -991,18 +1021,10 @@ SOURCE_RING = 12
 
 
 def _leave_source(fld, fc: _Faces, cell, grid) -> np.ndarray:
-    """Where in a source cell a streamline from its centre starts.
-
-    Field lines leave a point source in every direction, and the one from
-    its centre follows the local imbalance of its branch currents (an
-    obstacle beside the source, say), which on a cluttered map can be a long
-    way round to the sink.  The streamline starts instead next to the face
-    through which the lowest potential within ``SOURCE_RING`` steps is reached
-    (a breadth-first search through connected free cells from each outflow
-    face), displaced along that face towards that cell.  Measured on 20
-    Neumann source-sink queries: random512-10-0 2.4 -> 1.05 times the octile
-    optimum, maze512-4-0 1.08 -> 1.14.
-    """
+    """A start next to the face of a source cell through which the lowest
+    potential within ``SOURCE_RING`` steps of connected free cells is
+    reached (breadth-first from each outflow face), displaced along the face
+    towards that cell."""
     from collections import deque
 
     nd = grid.ndim
