@@ -814,7 +814,6 @@ ROS = Target(
     validate=_check_ros, reference=reference_ros, compare=_same_ros, write=_write_yaml,
     whole_file=(r"missing required key", r"far too large", r"needs an estimated .* GiB",
                 r"free_thresh \(.*\) must not exceed", r"\(the image named on line"),
-    known=((r"gives no line number", r"not valid YAML: unacceptable character"),),
 )
 
 
@@ -862,9 +861,7 @@ def _check_npy(result, path, data) -> None:
 
 
 NPY = Target(name="npy", suffix=".npy", read=_read_npy_both, text=False,
-             validate=_check_npy, reference=reference_npy, compare=_same_labels,
-             known=((r"not one short line",
-                     r"not a valid \.npy file \((Cannot parse header|Header info length)"),))
+             validate=_check_npy, reference=reference_npy, compare=_same_labels)
 
 
 def npy_bytes(arr: np.ndarray, **kw) -> bytes:

@@ -95,26 +95,60 @@ def test_a_pickle_is_never_loaded(tmp_path):
         TARGET.read(p)
 
 
-@pytest.mark.xfail(strict=True, reason="io.py: a malformed .npy header is reported with "
-                   "numpy's parser text, which holds an object address (<ast.Name object at "
-                   "0x...>) instead of the bad value")
+# -- regressions found by fuzzing: numpy's header errors were passed on whole ------------
+def _npy_with_header(path: Path, header: str) -> Path:
+    header = header.ljust(118) + "\n"
+    path.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little")
+                     + header.encode("latin-1") + b"\x00" * 64)
+    return path
+
+
 def test_a_malformed_header_message_shows_the_bad_value(tmp_path):
-    header = "{'descr': '<i8', 'fortran_order': False, 'shape': (-inf, 7), }".ljust(118) + "\n"
-    p = tmp_path / "bad.npy"
-    p.write_bytes(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode())
+    """numpy's text held an object address (``<ast.Name object at 0x...>``), different
+    on every run, instead of the bad value."""
+    p = _npy_with_header(tmp_path / "bad.npy",
+                         "{'descr': '<i8', 'fortran_order': False, 'shape': (-inf, 7), }")
     with pytest.raises(rg.MapFormatError) as exc:
         TARGET.read(p)
-    assert " at 0x" not in str(exc.value)
+    assert str(exc.value) == (f"{p}: not a valid .npy file (the header is not a Python "
+                              "literal: 'inf' is not a literal value)")
 
 
-@pytest.mark.xfail(strict=True, reason="io.py: numpy's header error is passed on whole: a "
-                   "header over 10000 bytes gives a three-line message, an unparsable one "
-                   "the header's full text (up to 65535 characters)")
+@pytest.mark.parametrize("header, fragment", [
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (f(3), 7), }", "'f' is not a literal"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (3, 7), ", "'{' was never closed"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shap': (3, 7), }", "no 'shape' key"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (3, 7), 'x': 1}",
+     "unexpected key 'x'"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (3.5, 7), }", "entry 0 is 3.5"),
+    ("{'descr': '<i8', 'fortran_order': 0, 'shape': (3, 7), }", "got 0"),
+    ("{'descr': '<q9', 'fortran_order': False, 'shape': (3, 7), }", "descr '<q9' is not"),
+    ("[1, 2]", "a list, not a dict"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (" + "9" * 5000 + ",), }",
+     "not a Python literal"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (" + "1, " * 3000 + "), }",
+     "dimension"),
+    ("{'descr': '<i8', 'fortran_order': False, 'shape': (" + "x" * 9000 + ",), }",
+     "'xxxxxxxxxxxxxxxxxxxx...' is not a literal"),
+])
+def test_a_bad_header_is_described_in_one_short_line(tmp_path, header, fragment):
+    p = _npy_with_header(tmp_path / "bad.npy", header)
+    with pytest.raises(rg.MapFormatError) as exc:
+        TARGET.read(p)
+    msg = str(exc.value)
+    assert fragment in msg and msg.startswith(f"{p}: ")
+    assert "\n" not in msg and len(msg) < len(str(p)) + 160 and " at 0x" not in msg
+
+
 @pytest.mark.parametrize("name", ["header_over_10000_bytes.npy",
                                   "garbled_magic_long_message.npy"])
 def test_a_bad_header_gives_one_short_line(tmp_path, name):
+    """A header over numpy's 10000-character limit gave a three-line message; a garbled
+    one was quoted whole (up to 65535 characters)."""
     data = (fz.CORPUS / "npy" / name).read_bytes()
-    fz.run_case(fz.Target(**{**vars(TARGET), "known": ()}), data, tmp_path, cli=True).check()
+    o = fz.run_case(TARGET, data, tmp_path, cli=True)
+    o.check()
+    assert not o.accepted and len(o.message) < 200, o.message
 
 
 def test_the_cli_prints_one_line_even_for_a_multi_line_message(tmp_path, capsys):

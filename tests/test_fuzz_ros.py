@@ -111,11 +111,20 @@ def test_the_real_maps_read(maps_dir):
         assert g.ndim == 2 and g.resolution > 0 and len(g.origin) == 3
 
 
-@pytest.mark.xfail(strict=True, reason="io.py: a YAML reader error (a control character) "
-                   "gives no line number")
-@pytest.mark.parametrize("char", ["\x00", "\x08", "\x1a", "\x1f"])
+@pytest.mark.parametrize("char", ["\x00", "\x08", "\x0e", "\x1a", "\x1f"])
 def test_a_control_character_names_its_line(workdir, char):
+    """A regression found by fuzzing: PyYAML's reader error carries a character
+    position, not a line, and the message used to give no line."""
     data = (f"image: lse_arena.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
             f"occupied_thresh: 0.65{char}\nfree_thresh: 0.196\n").encode()
-    fz.run_case(fz.Target(**{**vars(TARGET), "known": ()}), data, workdir,
-                expect_line=5).check()
+    o = fz.run_case(TARGET, data, workdir, expect_line=5, cli=True)
+    o.check()
+    assert f"#x{ord(char):04x}" in o.message
+
+
+@pytest.mark.parametrize("eol, line", [(b"\r\n", 3), (b"\r", 3)])
+def test_a_control_character_line_counts_line_breaks_as_yaml_does(workdir, eol, line):
+    """CRLF is one line break and a lone CR another, as in PyYAML's other errors."""
+    data = eol.join([b"image: lse_arena.pgm", b"resolution: 0.05", b"origin: [0, 0\x00]"])
+    o = fz.run_case(TARGET, data, workdir, expect_line=line)
+    o.check()
