@@ -231,13 +231,15 @@ class Network:
         constant and has no gradient.  (A region tied only to the high rail
         is the paper's no-path region, phi = 1, and is not reported.)
         """
-        ncomp, comp, anchored, _, _, _, vmax = self._components
+        ncomp, comp, anchored, _, _, vmin, vmax = self._components
         unk = self.unknown.ravel()
         c = comp[unk]
+        cmin = np.full(ncomp, np.inf)
         cmax = np.full(ncomp, -np.inf)
+        np.minimum.at(cmin, c, vmin[unk])
         np.maximum.at(cmax, c, vmax[unk])
         sizes = np.bincount(c, minlength=ncomp)
-        flat = anchored & (cmax <= self.low) & (sizes > 0)
+        flat = anchored & (cmin == self.low) & (cmax == self.low) & (sizes > 0)
         return [int(s) for s in sizes[flat]]
 
     # -- the reduced Kirchhoff system ---------------------------------------

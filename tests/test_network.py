@@ -347,3 +347,12 @@ def test_new_rails_reuse_the_factorisation():
     np.testing.assert_allclose(f2.phi, 1.0 + 2.0 * f1.phi, atol=1e-12)
     fresh = rg.solve(g, method="direct", high=3.0, low=1.0)
     np.testing.assert_allclose(f2.phi, fresh.phi, atol=1e-13)
+
+
+def test_reversed_rails_do_not_warn_and_complement():
+    g = rg.gallery.u_trap(16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fc = rg.solve(g, method="direct", high=0.0, low=1.0)
+    f = rg.solve(g, method="direct")
+    np.testing.assert_allclose(fc.phi, 1.0 - f.phi, atol=1e-13)
