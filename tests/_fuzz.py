@@ -657,7 +657,54 @@ def _decode_for_reference(path: Path):
     return None
 
 
+_SEP = rb"(?:[ \t\r\n]|#[^\r\n]*[\r\n])+"  # a comment runs to the end of its line
+_NETPBM_HEADER = re.compile(rb"P([2356])" + (_SEP + rb"([0-9]{1,9})") * 3 + rb"[ \t\r\n]")
+
+
+def reference_netpbm(data: bytes):
+    """(grey, None, n_colour) of a PGM/PPM by the Netpbm format's own definition, with
+    samples scaled by 255 / maxval; :data:`INVALID` for a raster too short or a sample
+    above maxval; None (abstain) for anything unusual (form feeds or a comment right
+    after the maxval, comments in a plain raster, zero sizes, huge sizes)."""
+    m = _NETPBM_HEADER.match(data)
+    if m is None:
+        return None
+    kind = int(m.group(1))
+    w, h, maxval = (int(g) for g in m.groups()[1:])
+    if w == 0 or h == 0 or w * h > FUZZ_MEMORY // 64:
+        return None
+    if not 1 <= maxval <= 65535:
+        return INVALID
+    channels = 3 if kind in (3, 6) else 1
+    n = w * h * channels
+    rest = data[m.end():]
+    if kind in (2, 3):
+        if b"#" in rest:
+            return None
+        tokens = rest.split()[:n]
+        if len(tokens) < n or not all(t.isdigit() for t in tokens):
+            return INVALID
+        if any(len(t) > 10 for t in tokens):
+            return None
+        samples = np.array([int(t) for t in tokens], dtype=np.float64)
+    else:
+        size = 1 if maxval < 256 else 2
+        if len(rest) < n * size:
+            return INVALID
+        fmt = f">{n}{'B' if size == 1 else 'H'}"
+        samples = np.array(struct.unpack(fmt, rest[: n * size]), dtype=np.float64)
+    if (samples > maxval).any():
+        return INVALID
+    grey = (samples * (255.0 / maxval)).reshape(h, w, channels).mean(axis=-1)
+    return grey, None, channels
+
+
 def reference_image(path, data: bytes):
+    if data[:1] == b"P" and data[1:2] in b"2356" and data[1:2]:
+        dec = reference_netpbm(data)
+        if dec is None or isinstance(dec, str):
+            return dec
+        return np.where(_expected_occupancy(*dec) == 0, 0, 1).astype(np.int8)
     dec = _decode_for_reference(path)
     if dec is None or dec[0].ndim != 2 or dec[0].size == 0:
         return None

@@ -22,6 +22,8 @@ from hypothesis import strategies as st
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _fuzz as fz
 
+import resistgrid as rg
+
 pytestmark = pytest.mark.maps
 
 
@@ -153,17 +155,113 @@ def test_huge_declared_size_is_refused_before_allocation(tmp_path, header):
     assert str(p) in message
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a PGM whose maxval is not 255 or 65535 goes through "
-                   "Pillow's pure-Python PPM decoder, about 0.3 Mpx/s: large maps take many "
-                   "seconds (io.py)")
+# -- Netpbm files are decoded by io.py, any maxval ------------------------------------
 def test_an_odd_maxval_pgm_reads_within_the_hang_bound(tmp_path):
+    """A regression found by fuzzing: a maxval other than 255 or 65535 went through
+    Pillow's decoder written in Python (about 0.3 Mpx/s), so a map of this size took
+    longer than the hang bound."""
     w, h = 3000, 2000
-    data = np.random.default_rng(0).integers(0, 1000, (h, w)).astype(">u2")
-    p = tmp_path / "odd.pgm"
-    p.write_bytes(b"P5\n%d %d\n1000\n" % (w, h) + data.tobytes())
-    o = fz.run_case(fz.PGM, p.read_bytes(), tmp_path)
+    data = np.random.default_rng(0).integers(0, 1001, (h, w)).astype(">u2")
+    blob = b"P5\n%d %d\n1000\n" % (w, h) + data.tobytes()
+    o = fz.run_case(fz.PGM, blob, tmp_path)
     o.check()
+    assert o.accepted
+
+
+def _occupancy_labels(samples: np.ndarray, maxval: int) -> np.ndarray:
+    """map_server's trinary rule on p = 1 - s / maxval, unknown as obstacle, written
+    with exact rational arithmetic (no 255 scale at all)."""
+    from fractions import Fraction
+
+    p = np.vectorize(lambda s: Fraction(int(maxval - s), maxval))(samples)
+    free = p < Fraction(196, 1000)
+    return np.where(free, 0, 1).astype(np.int8)
+
+
+@pytest.mark.parametrize("maxval", [1, 3, 7, 100, 254, 255, 256, 1000, 4095, 65534, 65535])
+def test_any_maxval_reads_as_the_fraction_of_maxval(tmp_path, maxval):
+    """Binary and plain PGMs of every maxval give the occupancy ``1 - s/maxval``;
+    samples are drawn away from the thresholds so that rounding cannot decide."""
+    rng = np.random.default_rng(maxval)
+    p = rng.choice([0.0, 0.1, 0.3, 0.5, 0.9, 1.0], (7, 9))
+    s = np.round((1 - p) * maxval).astype(np.int64)
+    far = np.abs((maxval - s) / maxval - 0.196) > 1e-9
+    s[~far] = maxval
+    want = _occupancy_labels(s, maxval)
+    wide = maxval > 255
+    raw = s.astype(">u2" if wide else "u1").tobytes()
+    plain = "\n".join(" ".join(map(str, row)) for row in s).encode()
+    for name, blob in [("b.pgm", b"P5\n# any maxval\n9 7\n%d\n" % maxval + raw),
+                       ("p.pgm", b"P2\n9 7 %d\n" % maxval + plain + b"\n")]:
+        (tmp_path / name).write_bytes(blob)
+        np.testing.assert_array_equal(rg.load_map(tmp_path / name).labels, want)
+
+
+@pytest.mark.parametrize("maxval", [255, 65535])
+def test_standard_maxvals_read_as_pillow_decodes_them(tmp_path, maxval):
+    """Where Pillow's own (C) decoders apply, the grey levels are Pillow's."""
+    from PIL import Image
+
+    rng = np.random.default_rng(1)
+    s = rng.integers(0, maxval + 1, (40, 30))
+    blob = (b"P5\n30 40\n%d\n" % maxval
+            + s.astype(">u2" if maxval > 255 else "u1").tobytes())
+    f = tmp_path / "m.pgm"
+    f.write_bytes(blob)
+    with Image.open(f) as im:
+        pil = np.asarray(im).astype(np.float64) * (255.0 / maxval)
+    grey, alpha, n = rg.io._read_image(f)
+    assert alpha is None and n == 1
+    np.testing.assert_array_equal(grey, pil)
+
+
+def test_plain_and_binary_colour_maps_agree(tmp_path):
+    rng = np.random.default_rng(2)
+    s = rng.integers(0, 1001, (5, 4, 3))
+    (tmp_path / "b.ppm").write_bytes(b"P6 4 5 1000\n" + s.astype(">u2").tobytes())
+    (tmp_path / "p.ppm").write_bytes(b"P3\n# c\n4 5\n1000\n"
+                                     + " ".join(map(str, s.ravel())).encode())
+    gb, _, nb = rg.io._read_image(tmp_path / "b.ppm")
+    gp, _, np_ = rg.io._read_image(tmp_path / "p.ppm")
+    assert nb == np_ == 3
+    np.testing.assert_array_equal(gb, gp)
+    np.testing.assert_allclose(gb, s.mean(axis=-1) * 0.255, rtol=1e-12)
+
+
+@pytest.mark.parametrize("blob, fragment", [
+    (b"P5\n4 2\n1000\n" + bytes(15), "truncated: the PGM header declares 4 x 2 pixels, "
+     "16 bytes of samples, but the file holds 15"),
+    (b"P2\n4 2\n1000\n1 2 3 4 5 6 7\n", "truncated: the PGM header declares 8 samples "
+     "but the file holds 7"),
+    (b"P5\n2 1\n100\n\x05\x65", "sample 101 at row 0, column 1 exceeds the maxval 100"),
+    (b"P2\n2 1\n255\n0 256\n", "sample 256 at row 0, column 1 exceeds the maxval 255"),
+    (b"P2\n2 1\n255\n0 -1\n", "sample 1 of the raster must be a decimal integer"),
+    (b"P2\n2 1\n255\n0 1_0\n", "got '1_0'"),
+    (b"P5\n2 1\n0\n\x00\x00", "the maxval must be a positive integer; got 0"),
+    (b"P5\n2 1\n65536\n\x00\x00", "maxval must lie in [1, 65535]; got 65536"),
+    (b"P5\n2 x\n255\n\x00\x00", "the height must be a positive integer; got 'x'"),
+    (b"P5\n2 1\n255#c\n\x00\x00", "expected whitespace after the maxval 255"),
+    (b"P5\n2 1", "the file ends inside the PGM header, before the maxval"),
+    (b"P5", "the file ends inside the PGM header, before the width"),
+])
+def test_a_malformed_netpbm_file_is_refused_with_what_is_wrong(tmp_path, blob, fragment):
+    f = tmp_path / "m.pgm"
+    f.write_bytes(blob)
+    with pytest.raises(rg.MapFormatError) as exc:
+        rg.load_map(f)
+    assert str(exc.value).startswith(f"{f}: ") and fragment in str(exc.value)
+    o = fz.run_case(fz.PGM, blob, tmp_path, cli=True)
+    o.check()
+    assert not o.accepted
+
+
+def test_netpbm_comments_and_trailing_data(tmp_path):
+    """Comments anywhere in the header (also right after the magic number and
+    between tokens); data after the raster (e.g. a second image) is ignored."""
+    blob = b"P5#a\n# b\n2#c\n 1\r\n#d\n255\n\x00\xfeP5\n1 1\n255\n\x00"
+    o = fz.run_case(fz.PGM, blob, tmp_path)
+    o.check()
+    assert rg.load_map(tmp_path / "case.pgm").labels.tolist() == [[1, 0]]
 
 
 @pytest.mark.parametrize("path", fz.corpus("image"))
