@@ -15,6 +15,7 @@ from scipy.sparse.csgraph import connected_components
 import resistgrid as rg
 from resistgrid.exceptions import ConvergenceWarning
 from resistgrid.network import pair_indices
+from resistgrid.solvers import _kernels as K
 from resistgrid.solvers import _multigrid as M
 from resistgrid.solvers import choose_method
 
@@ -69,7 +70,7 @@ def _p_matrix(agg, n_coarse):
 @pytest.mark.parametrize("name", [n for n in GRIDS if n != "4d"])
 def test_grid_operator_matches_reduced_matrix(name, bc, rng):
     _, net = _network(name, bc)
-    F = M.GridLevel(net)
+    F = M.GridLevel.from_network(net)
     A, _ = net.reduced_system()
     unk = net.unknown.reshape(F.shape3)
     p = np.where(unk, rng.standard_normal(F.shape3), 0.0)
@@ -94,6 +95,19 @@ def test_numpy_diagonal_and_leak_agree_with_kernel():
 
 
 # -- the hierarchy ------------------------------------------------------------------
+def _rows_and_cols(parent, child):
+    """P of the transfer from ``parent`` to ``child``: (unknown rows, child columns)."""
+    agg = np.asarray(parent.agg).reshape(-1)
+    if isinstance(parent, M.GridLevel):
+        agg = agg[parent.unknown.reshape(-1)]
+    if isinstance(child, M.GridLevel):
+        compact = np.full(child.n, -1)
+        compact[child.unknown.reshape(-1)] = np.arange(child.n_unknowns)
+        agg = compact[agg]
+    assert (agg >= 0).all()
+    return _p_matrix(agg, child.n_unknowns)
+
+
 @pytest.mark.parametrize("bc", BCS)
 @pytest.mark.parametrize("name", sorted(GRIDS))
 def test_coarse_networks_are_galerkin(name, bc):
@@ -101,23 +115,34 @@ def test_coarse_networks_are_galerkin(name, bc):
     _, net = _network(name, bc)
     h = M.Hierarchy(net, coarsest=8)
     A, _ = net.reduced_system()
-    fine_agg = h.fine.agg.reshape(-1)[net.unknown.reshape(-1)] if h.structured else h.fine.agg
+    chain = [h.fine, *h.levels]
     mats = [A] + [L.matrix() for L in h.levels]
-    aggs = [fine_agg] + [L.agg for L in h.levels[:-1]]
-    for lev, agg in enumerate(aggs):
-        P = _p_matrix(np.asarray(agg), mats[lev + 1].shape[0])
+    for lev in range(len(h.levels)):
+        P = _rows_and_cols(chain[lev], chain[lev + 1])
         galerkin = (P.T @ mats[lev] @ P).toarray()
         np.testing.assert_allclose(mats[lev + 1].toarray(), galerkin, rtol=1e-13, atol=1e-13)
     sizes = h.sizes[1:]
     assert all(a > b for a, b in itertools.pairwise(sizes))
 
 
+def test_open_edges_choose_connectivity_aware_levels():
+    """A Neumann maze (walls are open edges) coarsens into graph levels that keep
+    corridors apart; a Dirichlet one, whose walls are fixed nodes, into grids."""
+    lab = rg.gallery.maze(12, seed=2).labels.copy()
+    lab[-2, -2] = rg.SOURCE
+    grid = rg.Grid(lab)
+    hn = M.Hierarchy(rg.build_network(grid, bc="neumann"), coarsest=4)
+    hd = M.Hierarchy(rg.build_network(grid, bc="dirichlet"), coarsest=4)
+    assert any(isinstance(L, M.GraphLevel) for L in hn.levels)
+    assert all(isinstance(L, M.GridLevel) for L in hd.levels)
+
+
 @pytest.mark.parametrize("name", ["2d", "2d-periodic-odd", "3d-periodic-mixed"])
 def test_aggregates_are_connected_pieces_of_blocks(name):
     """An aggregate never joins cells across a wall or an open edge."""
     _grid, net = _network(name, "neumann")
-    F = M.GridLevel(net)
-    n_agg = F.coarsen().n
+    F = M.GridLevel.from_network(net)
+    n_agg, _ = K.block_aggregate(F.unknown, *F.g, *F.per, F.agg)
     agg = F.agg.reshape(-1)
     nd = net.ndim
     blocks = np.stack(np.unravel_index(np.arange(net.size), net.shape), axis=1) // 2
@@ -148,8 +173,8 @@ def test_walls_split_blocks():
     lab[5, 5] = rg.SOURCE
     for bc in BCS:
         net = rg.build_network(rg.Grid(lab), bc=bc)
-        F = M.GridLevel(net)
-        F.coarsen()
+        F = M.GridLevel.from_network(net)
+        K.block_aggregate(F.unknown, *F.g, *F.per, F.agg)
         agg = F.agg.reshape(net.shape)
         assert agg[2, 2] >= 0 and agg[3, 3] >= 0 and agg[2, 2] != agg[3, 3]
         assert agg[2, 3] == agg[3, 2] == -1
@@ -159,7 +184,7 @@ def test_walls_split_blocks():
 @pytest.mark.parametrize("name", ["2d-periodic-odd", "2d-length-one-periodic", "3d-periodic-mixed"])
 def test_backward_sweep_is_the_adjoint_of_the_forward_sweep(name, rng):
     _, net = _network(name, "dirichlet")
-    F = M.GridLevel(net)
+    F = M.GridLevel.from_network(net)
     unk = net.unknown.reshape(F.shape3)
     u = np.where(unk, rng.standard_normal(F.shape3), 0.0)
     v = np.where(unk, rng.standard_normal(F.shape3), 0.0)

@@ -32,6 +32,7 @@ from numba import njit
 
 __all__ = [
     "block_aggregate",
+    "block_sum",
     "aggregate_graph",
     "csr_apply",
     "csr_prolong_sweep",
@@ -114,81 +115,40 @@ def grid_setup(unknown, g0, g1, g2, p0, p1, p2, d, leak):
 @njit(**_opts)
 def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
     """Gauss-Seidel update of the colour-``c`` cells ((i + j + k) % 2 == c) of
-    rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in reverse order."""
+    rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in exact reverse order.
+
+    The two ends of a row take every boundary case (periodic wrap); the cells
+    between them run a branch-free loop.  Those are two apart, so none reads
+    another's update and their loop runs forward in both directions.
+    """
     n0, n1, n2 = x.shape
-    has_ip = i + 1 < n0 or p0
-    ip = i + 1 if i + 1 < n0 else 0
-    has_im = i > 0 or p0
-    im = i - 1 if i > 0 else n0 - 1
-    nrow = j_hi - j_lo
-    for t in range(nrow):
-        j = j_lo + t if not rev else j_hi - 1 - t
-        has_jp = j + 1 < n1 or p1
-        jp = j + 1 if j + 1 < n1 else 0
-        has_jm = j > 0 or p1
-        jm = j - 1 if j > 0 else n1 - 1
+    for t in range(j_hi - j_lo):
+        j = j_hi - 1 - t if rev else j_lo + t
+        ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+        im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+        jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+        jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+        kind = 2
+        if jp >= 0 and jm >= 0:
+            kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
         k0 = (i + j + c) & 1
-        if not rev:
-            for k in range(k0, n2, 2):
-                s = b[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-                if has_jp:
-                    s += g1[i, j, k] * x[i, jp, k]
-                if has_jm:
-                    s += g1[i, jm, k] * x[i, jm, k]
-                if has_ip:
-                    s += g0[i, j, k] * x[ip, j, k]
-                if has_im:
-                    s += g0[im, j, k] * x[im, j, k]
-                x[i, j, k] = w[i, j, k] * s
+        klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
+        first = k0 == 0
+        last = klast == n2 - 1 and klast > 0
+        k_first = k0 + 2 if first else k0
+        k_end = klast - 2 if last else klast
+        cnt = (k_end - k_first) // 2 + 1 if k_end >= k_first else 0
+        pre = -1
+        post = -1
+        if rev:
+            pre = klast if last else -1
+            post = 0 if first else -1
         else:
-            klast = k0 + ((n2 - 1 - k0) // 2) * 2
-            for k in range(klast, k0 - 1, -2):
-                s = b[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-                if has_jp:
-                    s += g1[i, j, k] * x[i, jp, k]
-                if has_jm:
-                    s += g1[i, jm, k] * x[i, jm, k]
-                if has_ip:
-                    s += g0[i, j, k] * x[ip, j, k]
-                if has_im:
-                    s += g0[im, j, k] * x[im, j, k]
-                x[i, j, k] = w[i, j, k] * s
-
-
-@njit(**_opts)
-def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, agg, rc):
-    """``rc[agg] += b - A x`` over rows ``j_lo .. j_hi - 1`` of plane ``i``."""
-    n0, n1, n2 = x.shape
-    has_ip = i + 1 < n0 or p0
-    ip = i + 1 if i + 1 < n0 else 0
-    has_im = i > 0 or p0
-    im = i - 1 if i > 0 else n0 - 1
-    for j in range(j_lo, j_hi):
-        has_jp = j + 1 < n1 or p1
-        jp = j + 1 if j + 1 < n1 else 0
-        has_jm = j > 0 or p1
-        jm = j - 1 if j > 0 else n1 - 1
-        for k in range(n2):
-            a = agg[i, j, k]
-            if a < 0:
-                continue
-            s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+            pre = 0 if first else -1
+            post = klast if last else -1
+        if pre >= 0:
+            k = pre
+            s = b[i, j, k]
             if k + 1 < n2:
                 s += g2[i, j, k] * x[i, j, k + 1]
             elif p2:
@@ -197,15 +157,392 @@ def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, agg, rc):
                 s += g2[i, j, k - 1] * x[i, j, k - 1]
             elif p2:
                 s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-            if has_jp:
+            if jp >= 0:
                 s += g1[i, j, k] * x[i, jp, k]
-            if has_jm:
+            if jm >= 0:
                 s += g1[i, jm, k] * x[i, jm, k]
-            if has_ip:
+            if ip >= 0:
                 s += g0[i, j, k] * x[ip, j, k]
-            if has_im:
+            if im >= 0:
                 s += g0[im, j, k] * x[im, j, k]
-            rc[a] += s
+            x[i, j, k] = w[i, j, k] * s
+        if kind == 0:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                x[i, j, k] = w[i, j, k] * (
+                    b[i, j, k] + g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                    + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
+        elif kind == 1:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                x[i, j, k] = w[i, j, k] * (
+                    b[i, j, k] + g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                    + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
+                    + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
+        else:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                s = b[i, j, k]
+                s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                if jp >= 0:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if jm >= 0:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if ip >= 0:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if im >= 0:
+                    s += g0[im, j, k] * x[im, j, k]
+                x[i, j, k] = w[i, j, k] * s
+        if post >= 0:
+            k = post
+            s = b[i, j, k]
+            if k + 1 < n2:
+                s += g2[i, j, k] * x[i, j, k + 1]
+            elif p2:
+                s += g2[i, j, k] * x[i, j, 0]
+            if k > 0:
+                s += g2[i, j, k - 1] * x[i, j, k - 1]
+            elif p2:
+                s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+            if jp >= 0:
+                s += g1[i, j, k] * x[i, jp, k]
+            if jm >= 0:
+                s += g1[i, jm, k] * x[i, jm, k]
+            if ip >= 0:
+                s += g0[i, j, k] * x[ip, j, k]
+            if im >= 0:
+                s += g0[im, j, k] * x[im, j, k]
+            x[i, j, k] = w[i, j, k] * s
+
+
+@njit(**_opts)
+def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, rc):
+    """``rc[agg] += b - A x`` over rows ``j_lo .. j_hi - 1`` of plane ``i``:
+    every cell (``colour < 0``) or the cells of one colour."""
+    n0, n1, n2 = x.shape
+    if colour < 0:
+        for j in range(j_lo, j_hi):
+            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+            kind = 2
+            if jp >= 0 and jm >= 0:
+                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
+            k0 = 0
+            klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
+            first = k0 == 0
+            last = klast == n2 - 1 and klast > 0
+            k_first = k0 + 1 if first else k0
+            k_end = klast - 1 if last else klast
+            cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
+            pre = -1
+            post = -1
+            if False:
+                pre = klast if last else -1
+                post = 0 if first else -1
+            else:
+                pre = 0 if first else -1
+                post = klast if last else -1
+            if pre >= 0:
+                k = pre
+                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if jp >= 0:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if jm >= 0:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if ip >= 0:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if im >= 0:
+                    s += g0[im, j, k] * x[im, j, k]
+                a = agg[i, j, k]
+                if a >= 0:
+                    rc[a] += s
+            if kind == 0:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
+                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            elif kind == 1:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
+                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
+                        + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            else:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                    s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                    if jp >= 0:
+                        s += g1[i, j, k] * x[i, jp, k]
+                    if jm >= 0:
+                        s += g1[i, jm, k] * x[i, jm, k]
+                    if ip >= 0:
+                        s += g0[i, j, k] * x[ip, j, k]
+                    if im >= 0:
+                        s += g0[im, j, k] * x[im, j, k]
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            if post >= 0:
+                k = post
+                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if jp >= 0:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if jm >= 0:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if ip >= 0:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if im >= 0:
+                    s += g0[im, j, k] * x[im, j, k]
+                a = agg[i, j, k]
+                if a >= 0:
+                    rc[a] += s
+    else:
+        for j in range(j_lo, j_hi):
+            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+            kind = 2
+            if jp >= 0 and jm >= 0:
+                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
+            k0 = (i + j + colour) & 1
+            klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
+            first = k0 == 0
+            last = klast == n2 - 1 and klast > 0
+            k_first = k0 + 2 if first else k0
+            k_end = klast - 2 if last else klast
+            cnt = (k_end - k_first) // 2 + 1 if k_end >= k_first else 0
+            pre = -1
+            post = -1
+            if False:
+                pre = klast if last else -1
+                post = 0 if first else -1
+            else:
+                pre = 0 if first else -1
+                post = klast if last else -1
+            if pre >= 0:
+                k = pre
+                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if jp >= 0:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if jm >= 0:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if ip >= 0:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if im >= 0:
+                    s += g0[im, j, k] * x[im, j, k]
+                a = agg[i, j, k]
+                if a >= 0:
+                    rc[a] += s
+            if kind == 0:
+                for u in range(cnt):
+                    k = k_first + 2 * u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
+                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            elif kind == 1:
+                for u in range(cnt):
+                    k = k_first + 2 * u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
+                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
+                        + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            else:
+                for u in range(cnt):
+                    k = k_first + 2 * u
+                    s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                    s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                    if jp >= 0:
+                        s += g1[i, j, k] * x[i, jp, k]
+                    if jm >= 0:
+                        s += g1[i, jm, k] * x[i, jm, k]
+                    if ip >= 0:
+                        s += g0[i, j, k] * x[ip, j, k]
+                    if im >= 0:
+                        s += g0[im, j, k] * x[im, j, k]
+                    a = agg[i, j, k]
+                    if a >= 0:
+                        rc[a] += s
+            if post >= 0:
+                k = post
+                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
+                if k + 1 < n2:
+                    s += g2[i, j, k] * x[i, j, k + 1]
+                elif p2:
+                    s += g2[i, j, k] * x[i, j, 0]
+                if k > 0:
+                    s += g2[i, j, k - 1] * x[i, j, k - 1]
+                elif p2:
+                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+                if jp >= 0:
+                    s += g1[i, j, k] * x[i, jp, k]
+                if jm >= 0:
+                    s += g1[i, jm, k] * x[i, jm, k]
+                if ip >= 0:
+                    s += g0[i, j, k] * x[ip, j, k]
+                if im >= 0:
+                    s += g0[im, j, k] * x[im, j, k]
+                a = agg[i, j, k]
+                if a >= 0:
+                    rc[a] += s
+
+
+@njit(**_opts)
+def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
+    """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
+    n0, n1, n2 = p.shape
+    dot = 0.0
+    for i in range(n0):
+        for j in range(n1):
+            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+            kind = 2
+            if jp >= 0 and jm >= 0:
+                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
+            k0 = 0
+            klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
+            first = k0 == 0
+            last = klast == n2 - 1 and klast > 0
+            k_first = k0 + 1 if first else k0
+            k_end = klast - 1 if last else klast
+            cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
+            pre = -1
+            post = -1
+            if False:
+                pre = klast if last else -1
+                post = 0 if first else -1
+            else:
+                pre = 0 if first else -1
+                post = klast if last else -1
+            if pre >= 0:
+                k = pre
+                s = d[i, j, k] * p[i, j, k]
+                if k + 1 < n2:
+                    s -= g2[i, j, k] * p[i, j, k + 1]
+                elif p2:
+                    s -= g2[i, j, k] * p[i, j, 0]
+                if k > 0:
+                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
+                elif p2:
+                    s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+                if jp >= 0:
+                    s -= g1[i, j, k] * p[i, jp, k]
+                if jm >= 0:
+                    s -= g1[i, jm, k] * p[i, jm, k]
+                if ip >= 0:
+                    s -= g0[i, j, k] * p[ip, j, k]
+                if im >= 0:
+                    s -= g0[im, j, k] * p[im, j, k]
+                if d[i, j, k] == 0.0:
+                    s = 0.0
+                q[i, j, k] = s
+                dot += s * p[i, j, k]
+            if kind == 0:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = d[i, j, k] * p[i, j, k] - (
+                        g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                        + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k])
+                    if d[i, j, k] == 0.0:
+                        s = 0.0
+                    q[i, j, k] = s
+                    dot += s * p[i, j, k]
+            elif kind == 1:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = d[i, j, k] * p[i, j, k] - (
+                        g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                        + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k]
+                        + g0[i, j, k] * p[ip, j, k] + g0[im, j, k] * p[im, j, k])
+                    if d[i, j, k] == 0.0:
+                        s = 0.0
+                    q[i, j, k] = s
+                    dot += s * p[i, j, k]
+            else:
+                for u in range(cnt):
+                    k = k_first + u
+                    s = d[i, j, k] * p[i, j, k]
+                    s -= g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                    if jp >= 0:
+                        s -= g1[i, j, k] * p[i, jp, k]
+                    if jm >= 0:
+                        s -= g1[i, jm, k] * p[i, jm, k]
+                    if ip >= 0:
+                        s -= g0[i, j, k] * p[ip, j, k]
+                    if im >= 0:
+                        s -= g0[im, j, k] * p[im, j, k]
+                    if d[i, j, k] == 0.0:
+                        s = 0.0
+                    q[i, j, k] = s
+                    dot += s * p[i, j, k]
+            if post >= 0:
+                k = post
+                s = d[i, j, k] * p[i, j, k]
+                if k + 1 < n2:
+                    s -= g2[i, j, k] * p[i, j, k + 1]
+                elif p2:
+                    s -= g2[i, j, k] * p[i, j, 0]
+                if k > 0:
+                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
+                elif p2:
+                    s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+                if jp >= 0:
+                    s -= g1[i, j, k] * p[i, jp, k]
+                if jm >= 0:
+                    s -= g1[i, jm, k] * p[i, jm, k]
+                if ip >= 0:
+                    s -= g0[i, j, k] * p[ip, j, k]
+                if im >= 0:
+                    s -= g0[im, j, k] * p[im, j, k]
+                if d[i, j, k] == 0.0:
+                    s = 0.0
+                q[i, j, k] = s
+                dot += s * p[i, j, k]
+    return dot
+
 
 
 @njit(**_opts)
@@ -257,12 +594,15 @@ def grid_sweep(x, b, w, g0, g1, g2, p0, p1, p2, forward):
 
 
 @njit(**_opts)
-def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc):
+def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour):
     """A forward sweep, then ``rc = P^T (b - A x)``, in one pass.
 
     The residual of plane (row) ``t`` is taken once planes ``t - 1 .. t + 1``
     are final: two steps behind the sweep, and at the end for plane 0 of a
-    periodic axis (whose neighbour is the last plane).
+    periodic axis (whose neighbour is the last plane).  With ``colour=0``
+    only the red cells' residuals are summed: when red-black is a proper
+    colouring the black cells, updated last from final red values, have
+    none.  ``colour=-1`` sums every cell.
     """
     n0, n1 = x.shape[0], x.shape[1]
     planes = n0 > 1
@@ -278,13 +618,13 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc):
         t = s - 2
         if t >= 0 and not (wrap and t == 0):
             i, jl, jh = _slab(t, planes, n1)
-            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
     for t in range(max(m - 1, 0), m):
         i, jl, jh = _slab(t, planes, n1)
-        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
     if wrap and m > 1:
         i, jl, jh = _slab(0, planes, n1)
-        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, agg, rc)
+        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
 
 
 @njit(**_opts)
@@ -318,48 +658,6 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out):
         if s < m:
             i, jl, jh = _slab(s, planes, n1)
             dot += _out_rows(x, b, out, i, jl, jh)
-    return dot
-
-
-@njit(**_opts)
-def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
-    """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
-    n0, n1, n2 = p.shape
-    dot = 0.0
-    for i in range(n0):
-        has_ip = i + 1 < n0 or p0
-        ip = i + 1 if i + 1 < n0 else 0
-        has_im = i > 0 or p0
-        im = i - 1 if i > 0 else n0 - 1
-        for j in range(n1):
-            has_jp = j + 1 < n1 or p1
-            jp = j + 1 if j + 1 < n1 else 0
-            has_jm = j > 0 or p1
-            jm = j - 1 if j > 0 else n1 - 1
-            for k in range(n2):
-                dd = d[i, j, k]
-                if dd > 0.0:
-                    s = dd * p[i, j, k]
-                    if k + 1 < n2:
-                        s -= g2[i, j, k] * p[i, j, k + 1]
-                    elif p2:
-                        s -= g2[i, j, k] * p[i, j, 0]
-                    if k > 0:
-                        s -= g2[i, j, k - 1] * p[i, j, k - 1]
-                    elif p2:
-                        s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
-                    if has_jp:
-                        s -= g1[i, j, k] * p[i, jp, k]
-                    if has_jm:
-                        s -= g1[i, jm, k] * p[i, jm, k]
-                    if has_ip:
-                        s -= g0[i, j, k] * p[ip, j, k]
-                    if has_im:
-                        s -= g0[im, j, k] * p[im, j, k]
-                    q[i, j, k] = s
-                    dot += s * p[i, j, k]
-                else:
-                    q[i, j, k] = 0.0
     return dot
 
 
@@ -466,6 +764,24 @@ def block_aggregate(unknown, g0, g1, g2, p0, p1, p2, agg):
                         count += 1
                     agg[cell[s, 0], cell[s, 1], cell[s, 2]] = label[r]
     return count, coords[:count].copy()
+
+
+@njit(**_opts)
+def block_sum(arr, s0, s1, s2):
+    """Sums of ``arr`` (3-D) over blocks of up to 2 cells along each axis where
+    ``s_a`` is true (1 cell where false): the shape halves (rounding up) there."""
+    n0, n1, n2 = arr.shape
+    m0 = (n0 + 1) // 2 if s0 else n0
+    m1 = (n1 + 1) // 2 if s1 else n1
+    m2 = (n2 + 1) // 2 if s2 else n2
+    out = np.zeros((m0, m1, m2), dtype=arr.dtype)
+    for i in range(n0):
+        bi = i // 2 if s0 else i
+        for j in range(n1):
+            bj = j // 2 if s1 else j
+            for k in range(n2):
+                out[bi, bj, k // 2 if s2 else k] += arr[i, j, k]
+    return out
 
 
 @njit(**_opts)

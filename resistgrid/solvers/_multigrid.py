@@ -85,19 +85,61 @@ def _add_walls(net: Network, d: np.ndarray, leak: np.ndarray) -> None:
             leak[sl] += gw
 
 
+def _red_first(coords: np.ndarray) -> np.ndarray:
+    """Renumbering that puts the aggregates of even blocks (even sum of block
+    coordinates) first, each colour in its old order.
+
+    Aggregates of one block never touch (they would be one aggregate), and
+    neighbouring blocks differ in parity, so a Gauss-Seidel sweep in the new
+    node order is a red-black sweep: no update waits for the one before it.
+    """
+    parity = coords.sum(axis=1) & 1
+    order = np.argsort(parity, kind="stable")
+    perm = np.empty(order.size, dtype=np.int32)
+    perm[order] = np.arange(order.size, dtype=np.int32)
+    return perm
+
+
 def _view3(shape: tuple[int, ...]) -> tuple[int, ...]:
     return (1,) * (3 - len(shape)) + tuple(shape)
 
 
-class GridLevel:
-    """The finest level, matrix-free on the cell array viewed as 3-D."""
+def _block_sum(arr: np.ndarray, axes) -> np.ndarray:
+    """Sums over pairs of neighbouring entries (2-blocks) along ``axes`` (3-D)."""
+    axes = set(axes)
+    return K.block_sum(np.ascontiguousarray(arr), 0 in axes, 1 in axes, 2 in axes)
 
-    def __init__(self, net: Network):
+
+class GridLevel:
+    """A level on the cell array viewed as 3-D, matrix-free.
+
+    ``g`` are the per-axis pair conductances (on the finest level the
+    network's own, which include the pairs to fixed nodes: those cells are
+    not unknowns and stay 0), ``d`` the diagonal, ``leak`` each unknown's
+    conductance to the fixed nodes, ``unknown`` the cells solved for.
+    """
+
+    def __init__(self, g, per, unknown, d, leak):
+        self.g = tuple(g)
+        self.per = tuple(per)
+        self.unknown = unknown
+        self.shape3 = unknown.shape
+        self.d = d
+        self.leak = leak
+        self.w = np.zeros(self.shape3)
+        np.divide(1.0, d, out=self.w, where=d > 0)
+        # red-black is a proper colouring unless a periodic axis has odd length
+        self.colour = -1 if any(p and n % 2 for p, n in zip(self.per, self.shape3)) else 0
+        self.agg = np.full(self.shape3, -1, dtype=np.int32)
+        self.n = int(np.prod(self.shape3))
+        self.n_unknowns = int(np.count_nonzero(unknown))
+
+    @classmethod
+    def from_network(cls, net: Network) -> GridLevel:
         nd = net.ndim
         shape3 = _view3(net.shape)
-        self.shape3 = shape3
         per = (False,) * (3 - nd) + tuple(bool(p) for p in net.periodic)
-        self.per = tuple(p and n > 1 for p, n in zip(per, shape3))
+        per = tuple(p and n > 1 for p, n in zip(per, shape3))
         gs = []
         for a3 in range(3):
             a = a3 - (3 - nd)
@@ -110,22 +152,89 @@ class GridLevel:
                 if not ga.flags.writeable:  # one compiled variant: writeable arrays
                     ga = ga.copy()
                 gs.append(ga.reshape(shape3[:a3] + (ga.shape[a],) + shape3[a3 + 1:]))
-        self.g = tuple(gs)
         unknown = np.ascontiguousarray(net.unknown).reshape(shape3)
-        self.d = np.empty(shape3)
+        d = np.empty(shape3)
         leak = np.empty(shape3)
-        K.grid_setup(unknown, *self.g, *self.per, self.d, leak)
-        _add_walls(net, self.d.reshape(net.shape), leak.reshape(net.shape))
-        self.leak = leak
-        self.w = np.zeros(shape3)
-        np.divide(1.0, self.d, out=self.w, where=self.d > 0)
-        self.agg = np.empty(shape3, dtype=np.int32)
-        self.unknown = unknown
-        self.n = int(np.prod(shape3))
+        K.grid_setup(unknown, *gs, *per, d, leak)
+        _add_walls(net, d.reshape(net.shape), leak.reshape(net.shape))
+        return cls(gs, per, unknown, d, leak)
 
-    def coarsen(self) -> GraphLevel:
-        """Aggregate by 2^d blocks and connectivity; the Galerkin coarse graph."""
+    def _unknown_pairs(self, a3: int) -> np.ndarray:
+        """Pair conductances along axis ``a3`` where both cells are unknowns."""
+        unk = self.unknown
+        n = self.shape3[a3]
+        if self.per[a3]:
+            both = unk & np.roll(unk, -1, axis=a3)
+        else:
+            both = unk[_axis_slice(3, a3, slice(0, n - 1))] & unk[_axis_slice(3, a3, slice(1, n))]
+        return np.where(both, self.g[a3], 0.0)
+
+    def open_edges(self) -> bool:
+        """Whether some unknown has an open (0) edge to a neighbour: an obstacle
+        under Neumann walls, or a cut in custom conductances."""
+        unk = self.unknown
+        for a3 in range(3):
+            n = self.shape3[a3]
+            if n < 2:
+                continue
+            if self.per[a3]:
+                either = unk | np.roll(unk, -1, axis=a3)
+            else:
+                either = (unk[_axis_slice(3, a3, slice(0, n - 1))]
+                          | unk[_axis_slice(3, a3, slice(1, n))])
+            if (self.g[a3][either] <= 0).any():
+                return True
+        return False
+
+    def coarsen_blocks(self) -> GridLevel:
+        """The Galerkin coarse grid of aggregation by 2 x 2 x 2 blocks (every
+        unknown of a block in one aggregate): block sums of the conductances
+        crossing block faces and of the leaks."""
+        shape3 = self.shape3
+        mshape = tuple((n + 1) // 2 for n in shape3)
+        # agg: the block of every unknown
+        ii = [np.arange(n, dtype=np.int32) // 2 for n in shape3]
+        blk = ((ii[0][:, None, None] * mshape[1] + ii[1][None, :, None]) * mshape[2]
+               + ii[2][None, None, :])
+        np.copyto(self.agg, np.where(self.unknown, blk, -1).astype(np.int32))
+        g_c, per_c = [], []
+        for a3 in range(3):
+            n, m = shape3[a3], mshape[a3]
+            others = [b for b in range(3) if b != a3]
+            per = self.per[a3] and m > 1
+            if m < 2:
+                ps = list(mshape)
+                ps[a3] = 0
+                g_c.append(np.zeros(ps))
+                per_c.append(False)
+                continue
+            cross = [2 * q + 1 for q in range(m - 1)] + ([n - 1] if per else [])
+            sel = np.take(self._unknown_pairs(a3), cross, axis=a3)
+            g_c.append(np.ascontiguousarray(_block_sum(sel, others)))
+            per_c.append(per)
+        unknown_c = _block_sum(self.unknown.view(np.uint8), range(3)) > 0
+        leak_c = _block_sum(self.leak, range(3))
+        d_c = np.empty(mshape)
+        inner = np.empty(mshape)
+        K.grid_setup(unknown_c, *g_c, *per_c, d_c, inner)
+        d_c += leak_c
+        d_c[~unknown_c] = 0.0
+        return GridLevel(g_c, per_c, unknown_c, d_c, leak_c)
+
+    def coarsen(self) -> GraphLevel | None:
+        """Aggregate by 2 x 2 x 2 blocks *and connectivity*; the Galerkin coarse
+        graph.  None when no block splits (then :meth:`coarsen_blocks` is the
+        same partition, and faster)."""
         nc, coords = K.block_aggregate(self.unknown, *self.g, *self.per, self.agg)
+        if nc == int(np.count_nonzero(_block_sum(self.unknown.view(np.uint8), range(3)))):
+            return None
+        perm = _red_first(coords)
+        inv = np.empty_like(perm)
+        inv[perm] = np.arange(nc, dtype=np.int32)
+        coords = coords[inv]
+        flat = self.agg.reshape(-1)
+        m = flat >= 0
+        flat[m] = perm[flat[m]]
         # conducting pairs between two aggregates are exactly those crossing a block face
         ea, eb, eg = [], [], []
         for a3, ga in enumerate(self.g):
@@ -149,6 +258,31 @@ class GridLevel:
         leak_c = K.aggregate_sum(self.agg.reshape(-1), self.leak.reshape(-1), nc)
         return GraphLevel(indptr, indices, data, leak_c, coords)
 
+    def matrix(self) -> sp.csr_matrix:
+        """The level's matrix on its unknowns (small levels only)."""
+        idx = np.full(self.shape3, -1, dtype=np.int64)
+        idx[self.unknown] = np.arange(self.n_unknowns)
+        rows, cols, vals = [], [], []
+        for a3 in range(3):
+            n = self.shape3[a3]
+            if n < 2:
+                continue
+            c = self._unknown_pairs(a3)
+            if self.per[a3]:
+                lo, hi = idx, np.roll(idx, -1, axis=a3)
+            else:
+                lo = idx[_axis_slice(3, a3, slice(0, n - 1))]
+                hi = idx[_axis_slice(3, a3, slice(1, n))]
+            m = c > 0
+            rows += [lo[m], hi[m]]
+            cols += [hi[m], lo[m]]
+            vals += [-c[m], -c[m]]
+        rows.append(np.arange(self.n_unknowns))
+        cols.append(np.arange(self.n_unknowns))
+        vals.append(self.d[self.unknown])
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(self.n_unknowns,) * 2)
+
     def vec(self) -> np.ndarray:
         return np.zeros(self.shape3)
 
@@ -159,10 +293,12 @@ class GridLevel:
         K.grid_sweep(x, b, self.w, *self.g, *self.per, forward)
 
     def sweep_restrict(self, x, b, rc) -> None:
-        K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg, rc)
+        K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg,
+                              rc.reshape(-1), self.colour)
 
-    def prolong_sweep(self, x, b, ec, alpha, out) -> float:
-        return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg, ec, alpha, out)
+    def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
+        return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg,
+                                    ec.reshape(-1), alpha, x if out is None else out)
 
 
 class GraphLevel:
@@ -176,6 +312,7 @@ class GraphLevel:
         self.leak = np.asarray(leak, dtype=np.float64)
         self.coords = coords
         self.n = int(self.leak.size)
+        self.n_unknowns = self.n
         rows = np.repeat(np.arange(self.n), np.diff(self.indptr))
         self.d = self.leak + np.bincount(rows, weights=self.data, minlength=self.n)
         self.w = np.zeros(self.n)
@@ -188,6 +325,11 @@ class GraphLevel:
         dims = tuple(int(v) for v in blk.max(axis=0) + 1) if self.n else (1,) * blk.shape[1]
         key = np.ravel_multi_index(tuple(blk.T), dims).astype(np.int64)
         agg, rep = K.aggregate_graph(self.indptr, self.indices, key)
+        perm = _red_first(blk[rep])
+        rep_new = np.empty_like(rep)
+        rep_new[perm] = rep
+        rep = rep_new
+        agg = perm[agg]
         self.agg = agg
         nc = rep.size
         rows = np.repeat(np.arange(self.n, dtype=np.int32), np.diff(self.indptr))
@@ -208,11 +350,11 @@ class GraphLevel:
 
     def sweep_restrict(self, x, b, rc) -> None:
         K.csr_sweep_restrict(self.indptr, self.indices, self.data, self.w, self.d, x, b,
-                             self.agg, rc)
+                             self.agg, rc.reshape(-1))
 
     def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
-        K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg, ec,
-                            alpha)
+        K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg,
+                            ec.reshape(-1), alpha)
         if out is not None:
             out[...] = x
         return float(np.dot(b, x))
@@ -255,45 +397,66 @@ class Hierarchy:
         self.alpha = float(alpha)
         self.gamma = int(gamma)
         self.structured = net.ndim <= 3
-        fine = GridLevel(net) if self.structured else _graph_fine(net)
-        levels = [fine.coarsen()]
-        while levels[-1].n > coarsest and len(levels) < 60:
-            nxt = levels[-1].coarsen()
-            if nxt.n > STALL * levels[-1].n:
-                levels[-1].agg = None
+        fine = GridLevel.from_network(net) if self.structured else _graph_fine(net)
+        # Splits of blocks only matter across open edges: where every edge of
+        # the unknowns conducts, the pieces of a split block are each tied to
+        # the fixed nodes between them, and plain blocks serve as well.
+        anchored = self.structured and not fine.open_edges()
+        levels = []
+        cur = fine
+        while cur.n_unknowns > coarsest and len(levels) < 60:
+            nxt = None
+            if isinstance(cur, GridLevel):
+                nxt = None if anchored else cur.coarsen()
+                if nxt is None:
+                    nxt = cur.coarsen_blocks()
+            else:
+                nxt = cur.coarsen()
+            if nxt.n_unknowns > STALL * cur.n_unknowns:
                 break
             levels.append(nxt)
+            cur = nxt
         self.fine = fine
         self.levels = levels
-        self._inverse = self._dense_inverse(levels[-1])
+        self._inverse = self._dense_inverse(levels[-1] if levels else fine)
         self._work = [(L.vec(), L.vec()) for L in levels]
 
     @staticmethod
-    def _dense_inverse(L: GraphLevel):
-        """Exact inverse of the coarsest level (a factorisation if it is large)."""
+    def _dense_inverse(L):
+        """Exact solve on the coarsest level (a factorisation if it is large)."""
         A = L.matrix()
-        if L.n <= 4000:
+        if A.shape[0] <= 4000:
             import scipy.linalg as sla
 
             c = sla.cho_factor(A.toarray(), lower=True, check_finite=False)
-            inv = sla.cho_solve(c, np.eye(L.n), check_finite=False)
+            inv = sla.cho_solve(c, np.eye(A.shape[0]), check_finite=False)
             inv = 0.5 * (inv + inv.T)
-            return lambda b: inv @ b
-        import scipy.sparse.linalg as spla
+            solve = inv.__matmul__
+        else:
+            import scipy.sparse.linalg as spla
 
-        lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
-        return lu.solve
+            solve = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                              options={"SymmetricMode": True}).solve
+        if isinstance(L, GridLevel):
+            mask = L.unknown
+
+            def grid_solve(b, x):
+                x[mask] = solve(b[mask])
+            return grid_solve
+
+        def graph_solve(b, x):
+            x[:] = solve(b)
+        return graph_solve
 
     @property
     def sizes(self) -> list[int]:
         """Nodes per level, finest first (the finest counts every cell)."""
-        return [self.fine.n] + [L.n for L in self.levels]
+        return [self.fine.n] + [L.n_unknowns for L in self.levels]
 
     def _cycle(self, lev: int, x: np.ndarray, b: np.ndarray) -> None:
         """One cycle on graph level ``lev`` for ``A x = b``, from the current ``x``."""
         if lev == len(self.levels) - 1:
-            x[:] = self._inverse(b)
+            self._inverse(b, x)
             return
         L = self.levels[lev]
         ec, rc = self._work[lev + 1]
@@ -308,6 +471,9 @@ class Hierarchy:
         """``z = B r`` (one symmetric cycle from zero); returns ``r . z``."""
         F = self.fine
         z[...] = 0.0
+        if not self.levels:  # a tiny system: solved exactly
+            self._inverse(r, z)
+            return float(np.vdot(r, z))
         ec, rc = self._work[0]
         F.sweep_restrict(z, r, rc)
         ec[:] = 0.0
