@@ -10,7 +10,9 @@ name, other dot-commands are ignored with a :class:`NetlistWarning`.
 
 from __future__ import annotations
 
+import math
 import re
+import stat
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +22,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from .._validation import check_memory
 from ..exceptions import NetlistError, ResistGridWarning, SingularNetworkError
+from ..io import _show
 
 __all__ = [
     "NetlistNetwork",
@@ -37,6 +41,18 @@ class NetlistWarning(ResistGridWarning):
 
 
 _INF = float("inf")
+
+#: Bytes of memory the reader needs per byte of netlist text (the text, its lines,
+#: statements and tokens, and the element lists), for the check before reading.
+_BYTES_PER_BYTE = 40
+
+
+def _name(text: str) -> str:
+    """A name or a piece of a netlist for a message: as written when it is short
+    printable ASCII, else quoted, ASCII-escaped and shortened (as map file errors are)."""
+    if len(text) <= 40 and text.isascii() and text.isprintable():
+        return text
+    return _show(text)
 
 #: Names of the ground node: SPICE's ``0`` and ngspice's alias ``gnd``.
 GROUND_NAMES = ("0", "gnd")
@@ -80,7 +96,7 @@ def parse_value(text: str) -> float:
     """
     m = _NUMBER.fullmatch(text)
     if m is None:
-        raise ValueError(f"not a number: {text!r}")
+        raise ValueError(f"not a number: {_show(text)}")
     num = m.group(1)
     unit = m.group(2).lower()
     if unit.startswith("mil"):
@@ -210,8 +226,9 @@ class NetlistNetwork:
             rp, rq = find(p), find(q)
             if rp == rq:
                 raise SingularNetworkError(
-                    f"{self.source}: voltage source {s.name} (line {s.line}) closes a loop of "
-                    f"voltage sources between nodes {s.plus} and {s.minus}; the circuit has no "
+                    f"{self.source}: voltage source {_name(s.name)} (line {s.line}) closes a "
+                    f"loop of voltage sources between nodes {_name(s.plus)} and "
+                    f"{_name(s.minus)}; the circuit has no "
                     "unique solution"
                 )
             parent[rp] = rq
@@ -220,7 +237,7 @@ class NetlistNetwork:
         _, comp = connected_components(adj, directed=False)
         floating = np.flatnonzero(comp != comp[0])
         if floating.size:
-            names = ", ".join(self.nodes[k] for k in floating[:8].tolist())
+            names = ", ".join(_name(self.nodes[k]) for k in floating[:8].tolist())
             more = f" and {floating.size - 8} more" if floating.size > 8 else ""
             raise SingularNetworkError(
                 f"{self.source}: {floating.size} node(s) have no DC path to ground (node 0) "
@@ -256,8 +273,16 @@ class NetlistNetwork:
                 used.add(k)
                 p, q = vends[k].tolist()
                 other = q if node == p else p
-                # V(plus) - V(minus) = E
-                v[other] = v[node] - vsrc[k].value if other == q else v[node] + vsrc[k].value
+                # V(plus) - V(minus) = E, in Python floats: an overflow gives inf, no warning
+                here = float(v[node])
+                v[other] = here - vsrc[k].value if other == q else here + vsrc[k].value
+                if not math.isfinite(v[other]):
+                    s = vsrc[k]
+                    raise NetlistError(
+                        f"{self.source}, line {s.line}: voltage source {_name(s.name)} takes "
+                        f"node {_name(self.nodes[other])} beyond the range of a double (the "
+                        "sources in series from ground add up to more than 1.8e308 V)"
+                    )
                 fixed[other] = True
                 order.append((other, k))
                 queue.append(other)
@@ -283,12 +308,22 @@ class NetlistNetwork:
         )
         inject = np.zeros(n)  # current the current sources push into each node
         current = np.array([s.value for s in isrc], dtype=np.float64)
-        np.add.at(inject, iends[:, 0], -current)
-        np.add.at(inject, iends[:, 1], current)
+        with np.errstate(over="ignore", invalid="ignore"):
+            np.add.at(inject, iends[:, 0], -current)
+            np.add.at(inject, iends[:, 1], current)
+        if not np.isfinite(inject[1:]).all():  # ground may sink any current
+            node = 1 + int(np.flatnonzero(~np.isfinite(inject[1:]))[0])
+            s = next(s for s, (a, b) in zip(isrc, iends.tolist()) if node in (a, b))
+            raise NetlistError(
+                f"{self.source}, line {s.line}: the current sources at node "
+                f"{_name(self.nodes[node])} (such as {_name(s.name)}) add up to more than "
+                "1.8e308 A"
+            )
         unk = np.flatnonzero(~fixed)
         fix = np.flatnonzero(fixed)
         A = L[unk][:, unk]
-        rhs = inject[unk] - L[unk][:, fix] @ v[fix]
+        with np.errstate(over="ignore", invalid="ignore"):
+            rhs = inject[unk] - L[unk][:, fix] @ v[fix]
         i_src = np.zeros(len(vsrc))
         try:
             if unk.size and not loose:
@@ -321,7 +356,12 @@ class NetlistNetwork:
                 "only, or sources that contradict each other)"
             ) from None
         if not np.isfinite(x).all():
-            raise SingularNetworkError(f"{self.source}: nodal analysis gave non-finite voltages")
+            node = self.nodes[int(unk[np.flatnonzero(~np.isfinite(x))[0]])]
+            raise SingularNetworkError(
+                f"{self.source}: nodal analysis gave non-finite voltages (first at node "
+                f"{_name(node)}): the sources and resistances give voltages beyond the range "
+                "of a double"
+            )
         v = v.copy()
         v[unk] = x
         # currents of the sources fixed from ground: Kirchhoff's law at each fixed
@@ -422,11 +462,19 @@ def _strip_comment(line: str) -> str:
     return line
 
 
+_NEWLINE = re.compile(r"\r\n|\r|\n")
+
+
 def _statements(text: str, source: str) -> tuple[str, list[tuple[int, str]]]:
     """The title line and the (line number, statement) pairs of a netlist:
     comments removed, ``+`` continuations joined, ``.control`` blocks
-    dropped.  (Parsing stops later, at ``.end``.)"""
-    lines = text.splitlines()
+    dropped.  (Parsing stops later, at ``.end``.)
+
+    Lines end at LF, CRLF or a lone CR (Python's universal newlines), and only
+    there: form feeds, vertical tabs, the separators \\x1c-\\x1e, NEL and the
+    Unicode line and paragraph separators, which :meth:`str.splitlines` also
+    breaks at, are blanks inside a line, so line numbers are an editor's."""
+    lines = _NEWLINE.split(text)
     title = lines[0].strip() if lines else ""
     out: list[tuple[int, str]] = []
     in_control = False
@@ -495,17 +543,20 @@ class _Builder:
         x = self.values.get(tok)
         if x is not None:
             return x
-        what = f"{what} {head}"
+        what = f"{what} {_name(head)}"
         if not tok:
             self.fail(no, f"expected a number for {what}; got nothing")
         if tok[0] in "{'\"":
             self.fail(no, f"parameter expressions are not supported; expected a number for "
-                          f"{what}, got {tok!r}")
+                          f"{what}, got {_show(tok)}")
         try:
             x = parse_value(tok)
         except ValueError:
             self.fail(no, f"expected a number for {what} (like 1k, 4.7meg, 2.5e-3); "
-                          f"got {tok!r}")
+                          f"got {_show(tok)}")
+        if not math.isfinite(x):
+            self.fail(no, f"expected a finite number for {what}; got {_show(tok)}, beyond "
+                          "the range of a double (about 1.8e308)")
         self.values[tok] = x
         return x
 
@@ -513,7 +564,7 @@ class _Builder:
         head = toks[0]
         if len(toks) < 4:
             self.fail(no, f"expected a resistor 'Rname node1 node2 value'; got {len(toks)} "
-                          f"field(s): {stmt!r}")
+                          f"field(s): {_show(stmt, 60)}")
         vtok = toks[3]
         if vtok[:2].lower() == "r=":
             vtok = vtok[2:]
@@ -522,13 +573,14 @@ class _Builder:
             extra = toks[4:]
             bad = [t for t in extra if "=" not in t]
             if bad:
-                self.fail(no, f"unexpected {bad[0]!r} after the value of resistor {head}; "
+                self.fail(no, f"unexpected {_show(bad[0])} after the value of resistor "
+                              f"{_name(head)}; "
                               "expected 'Rname node1 node2 value [param=value ...]'")
-            warnings.warn(f"{self.source}, line {no}: parameters {' '.join(extra)} of {head} "
-                          "ignored", NetlistWarning, stacklevel=4)
+            warnings.warn(f"{self.source}, line {no}: parameters {_name(' '.join(extra))} of "
+                          f"{_name(head)} ignored", NetlistWarning, stacklevel=4)
         if not 0 < r < _INF or 1.0 / r == _INF:
-            self.fail(no, f"resistance of {head} must be finite and > 0 ohm (and its "
-                          f"conductance finite); got {toks[3]!r}")
+            self.fail(no, f"resistance of {_name(head)} must be finite and > 0 ohm (and its "
+                          f"conductance finite); got {_show(toks[3])}")
         self.r_names.append(head)
         self.r_lines.append(no)
         index = self.index
@@ -543,15 +595,17 @@ class _Builder:
         what = "voltage source" if c == "v" else "current source"
         form = f"'{head[0].upper()}name node+ node- [DC] value'"
         if len(toks) < 3:
-            self.fail(no, f"expected a {what} {form}; got {len(toks)} field(s): {stmt!r}")
+            self.fail(no, f"expected a {what} {form}; got {len(toks)} field(s): "
+                          f"{_show(stmt, 60)}")
         rest = toks[3:]
         if rest and rest[0].lower() == "dc":
             rest = rest[1:]
         if not rest or (not _NUMBER.fullmatch(rest[0]) and rest[0][0] not in "{'\""):
-            self.fail(no, f"expected a {what} {form} with a DC value; got {stmt!r}")
+            self.fail(no, f"expected a {what} {form} with a DC value; got {_show(stmt, 60)}")
         val = self.value(no, rest[0], what, head)
         if len(rest) > 1:
-            warnings.warn(f"{self.source}, line {no}: {' '.join(rest[1:])} of {head} ignored "
+            warnings.warn(f"{self.source}, line {no}: {_name(' '.join(rest[1:]))} of "
+                          f"{_name(head)} ignored "
                           "(only the DC value matters to an operating point)", NetlistWarning,
                           stacklevel=4)
         self.node(toks[1])
@@ -566,7 +620,8 @@ class _Builder:
         first: dict[str, int] = {}
         for name, no in sorted(zip(names, lines), key=lambda t: t[1]):
             if name in first:
-                self.fail(no, f"element {name!r} is defined twice (first on line {first[name]})")
+                self.fail(no, f"element {_show(name)} is defined twice (first on line "
+                              f"{first[name]})")
             first[name] = no
 
 
@@ -603,7 +658,7 @@ def parse_netlist(text: str, *, source: str = "<string>") -> NetlistNetwork:
             if cmd == ".title":
                 title = stmt[len(head):].strip()
             elif cmd in _FATAL_DOTS:
-                build.fail(no, f"{head} is not supported ({_FATAL_DOTS[cmd]}); only flat "
+                build.fail(no, f"{_name(head)} is not supported ({_FATAL_DOTS[cmd]}); only flat "
                                "netlists of R, V and I elements can be read")
             elif cmd != ".op":
                 ignored.setdefault(head, no)
@@ -611,11 +666,14 @@ def parse_netlist(text: str, *, source: str = "<string>") -> NetlistNetwork:
             build.source_(no, toks, stmt)
         else:
             kind = _ELEMENTS.get(c, "unknown element")
-            build.fail(no, f"unsupported element {head!r} ({kind}); only resistors (R), voltage "
-                           "sources (V) and current sources (I) are supported")
+            build.fail(no, f"unsupported element {_show(head)} ({kind}); only resistors (R), "
+                           "voltage sources (V) and current sources (I) are supported")
     build.check_unique_names()
     if ignored:
-        listed = ", ".join(f"{k} (line {v})" for k, v in ignored.items())
+        items = list(ignored.items())
+        listed = ", ".join(f"{_name(k)} (line {v})" for k, v in items[:8])
+        if len(items) > 8:
+            listed += f" and {len(items) - 8} more"
         warnings.warn(f"{source}: dot-commands ignored: {listed}", NetlistWarning, stacklevel=3)
     return NetlistNetwork(
         title=title,
@@ -644,11 +702,17 @@ def read_netlist(path) -> NetlistNetwork:
     Raises
     ------
     NetlistError
-        On a missing file or a malformed line; the message names the file,
-        the line number and what was expected.  Unsupported elements
+        On a missing file, a path that is not a regular file (a folder, a
+        device such as ``/dev/zero``, a pipe) or a malformed line; the message
+        names the file, the line number and what was expected, quoting at most
+        40 characters of the offending text.  Unsupported elements
         (capacitors, inductors, diodes, transistors, subcircuit instances
         ``X``...) and ``.subckt`` / ``.include`` / ``.lib`` / ``.model`` are
-        named in the error.
+        named in the error, and so is a value that is not a finite number
+        (``1e999`` overflows a double).
+    ProblemTooLargeError
+        If the file is too large to parse in the memory available (checked
+        before reading it).
 
     Warns
     -----
@@ -665,7 +729,8 @@ def read_netlist(path) -> NetlistNetwork:
     case-insensitive (each node keeps its first spelling); ``0`` and
     ``gnd`` are ground; everything after ``.end`` is ignored (ngspice
     itself reads on past ``.end`` and rejects what it cannot parse there).  Numbers take
-    the suffixes of :func:`parse_value`.
+    the suffixes of :func:`parse_value`.  Lines end at LF, CRLF or a lone CR and
+    nowhere else (a form feed is a blank), so line numbers are those of an editor.
 
     Examples
     --------
@@ -675,11 +740,25 @@ def read_netlist(path) -> NetlistNetwork:
     >>> {k: round(v, 12) for k, v in rg.spice.read_netlist(path).solve().items()}
     {'rail_high': 1.0, 'n1': 0.25, 'n2': 0.5, 'n3': 0.75}
     """
-    p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8", errors="replace")
+        p = Path(path)
+    except TypeError:
+        raise NetlistError(f"path must be a str or os.PathLike naming a netlist file; got "
+                           f"{type(path).__name__}") from None
+    try:
+        st = p.stat()
     except FileNotFoundError:
         raise NetlistError(f"{path}: no such netlist file") from None
-    except IsADirectoryError:
-        raise NetlistError(f"{path}: is a folder, not a netlist file") from None
-    return parse_netlist(text, source=str(path))
+    except OSError as exc:
+        raise NetlistError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise NetlistError(f"{path}: is a folder, not a netlist file")
+    if not stat.S_ISREG(st.st_mode):
+        raise NetlistError(f"{path}: not a regular file (expected a netlist file)")
+    check_memory(f"{path}: reading a netlist of {st.st_size} bytes",
+                 _BYTES_PER_BYTE * st.st_size)
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise NetlistError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+    return parse_netlist(data.decode("utf-8", errors="replace"), source=str(path))
