@@ -533,9 +533,10 @@ def _check_mode(value) -> str:
 # ---------------------------------------------------------------------------
 # images (PGM/PNG/...) and the map_server pixel rule
 # ---------------------------------------------------------------------------
-def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
-    """Grey level in [0, 255] (mean of the colour channels), alpha (or None) and the
-    number of colour channels."""
+def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None, int, float]:
+    """Grey level (mean of the colour channels), alpha (or None), the number of
+    colour channels and the grey level of white: 255 for 8-bit images, 65535 for
+    16-bit ones, the maxval of a Netpbm file (alpha is always 8-bit)."""
     from PIL import Image
 
     try:
@@ -587,13 +588,13 @@ def _read_image(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
         if arr.min() < 0 or arr.max() > 65535:
             raise MapFormatError(f"{path}: integer image values must lie in [0, 65535]; "
                                  f"got [{arr.min()}, {arr.max()}]")
-        return arr * (255.0 / 65535.0), None, 1
+        return arr.astype(np.float64), None, 1, 65535.0
     if arr.ndim == 2:
-        return arr.astype(np.float64), None, 1
+        return arr.astype(np.float64), None, 1, 255.0
     if mode in ("LA", "RGBA"):
         colour = arr[..., :-1].astype(np.float64)
-        return colour.mean(axis=-1), arr[..., -1].astype(np.float64), colour.shape[-1]
-    return arr.astype(np.float64).mean(axis=-1), None, arr.shape[-1]
+        return colour.mean(axis=-1), arr[..., -1].astype(np.float64), colour.shape[-1], 255.0
+    return arr.astype(np.float64).mean(axis=-1), None, arr.shape[-1], 255.0
 
 
 #: Netpbm grey and colour maps decoded here: magic -> (name, channels, plain text).
@@ -637,7 +638,7 @@ def _pnm_header(path: Path, data: bytes, name: str) -> tuple[int, int, int, int]
     return width, height, maxval, pos + 1
 
 
-def _read_pnm(path: Path) -> tuple[np.ndarray, None, int]:
+def _read_pnm(path: Path) -> tuple[np.ndarray, None, int, float]:
     """A binary (P5, P6) or plain (P2, P3) Netpbm grey or colour map, any maxval.
 
     Decoded here rather than by Pillow, whose decoder for a maxval other than 255
@@ -681,11 +682,9 @@ def _read_pnm(path: Path) -> tuple[np.ndarray, None, int]:
             raise _fail(path, f"sample {int(samples[k])} at row {r}, column {c} exceeds the "
                         f"maxval {maxval} of the {name} header ({over.size} such samples)")
     grey = samples.reshape(height, width, channels).astype(np.float64)
-    if maxval != 255:
-        grey *= 255.0 / maxval
     if channels == 1:
-        return grey[..., 0], None, 1
-    return grey.mean(axis=-1), None, channels
+        return grey[..., 0], None, 1, float(maxval)
+    return grey.mean(axis=-1), None, channels, float(maxval)
 
 
 _PNM_SPACE_LUT = np.zeros(256, dtype=bool)
@@ -726,17 +725,26 @@ def _pnm_plain_samples(path: Path, body: bytes, count: int, name: str) -> np.nda
 
 
 def _classify(grey: np.ndarray, alpha: np.ndarray | None, ncolour: int, *, mode: str,
-              negate: bool, occupied_thresh: float, free_thresh: float) -> np.ndarray:
-    """map_server's rule: 1 occupied, 0 free, -1 unknown per pixel."""
+              negate: bool, occupied_thresh: float, free_thresh: float,
+              white: float = 255.0) -> np.ndarray:
+    """map_server's rule: 1 occupied, 0 free, -1 unknown per pixel.
+
+    ``grey`` runs from 0 (black) to ``white``; the occupancy ``(white - v) / white``
+    is one division of integers for a grey image, so a level whose occupancy is a
+    threshold exactly (804 of 1000 against 0.196) compares as equal to it whatever
+    ``white`` is.
+    """
     if mode == "trinary" and alpha is not None:
         # map_server averages the alpha channel in with the colour in trinary mode
-        grey = (grey * ncolour + alpha) / (ncolour + 1)
-    v = 255.0 - grey if negate else grey
+        grey = (grey * ncolour + alpha * (white / 255.0)) / (ncolour + 1)
+    v = white - grey if negate else grey
     if mode == "raw":
+        if white != 255.0:
+            v = v * (255.0 / white)
         p = v / 100.0
         known = v <= 100.0
     else:
-        p = (255.0 - v) / 255.0
+        p = (white - v) / white
         known = np.ones(v.shape, dtype=bool)
         if mode == "scale" and alpha is not None:
             known &= alpha >= 255.0
@@ -1166,11 +1174,14 @@ def load_map(
     unknown; a grid has only free and blocked cells, so the in-between cells
     follow ``unknown`` as in trinary mode.  In ``raw`` mode :math:`v` is the
     occupancy in percent: :math:`p = v / 100`, and :math:`v > 100` is unknown.
-    16-bit images are scaled to :math:`[0, 255]` first, and so are Netpbm
-    images (PGM ``P2``/``P5``, PPM ``P3``/``P6``) of any ``maxval`` :math:`M`:
-    :math:`v = 255 s / M` for a sample :math:`s`, so that :math:`p = 1 - s/M`
-    and the thresholds mean what they mean for an 8-bit image.  A sample
-    above :math:`M` is an error.
+    Images of another depth read as if scaled to :math:`[0, 255]`: a sample
+    :math:`s` of a 16-bit image or of a Netpbm image (PGM ``P2``/``P5``, PPM
+    ``P3``/``P6``) of any ``maxval`` :math:`M` (65535 for 16 bits) has
+    :math:`v = 255 s / M`, so :math:`p = (M - s) / M` and the thresholds mean
+    what they mean for an 8-bit image; :math:`p` is computed as that one
+    division, so a level exactly at a threshold (:math:`s = 804` of
+    :math:`M = 1000` against 0.196) compares as equal to it.  A sample above
+    :math:`M` is an error.
 
     Examples
     --------
@@ -1233,12 +1244,12 @@ def load_map(
             raise _fail(p, f"free_thresh ({params['free_thresh']}) must not exceed "
                         f"occupied_thresh ({params['occupied_thresh']})")
         try:
-            grey, alpha, ncolour = _read_image(img)
+            grey, alpha, ncolour, white = _read_image(img)
         except GridError as exc:
             if named is None:
                 raise
             raise type(exc)(f"{exc} (the image named on line {named} of {p})") from None
-        occ = _classify(grey, alpha, ncolour, **params)
+        occ = _classify(grey, alpha, ncolour, white=white, **params)
         labels = _labels_from_occupancy(occ, unknown)
     for key in ("resolution", "origin"):
         if key in overrides:

@@ -616,16 +616,19 @@ def scen_seeds(maps_dir: Path) -> list[bytes]:
 
 
 # -- images (PGM, PNG) and the map_server rule ----------------------------------------
-def _expected_occupancy(grey: np.ndarray, alpha, n_colour: int, *, mode="trinary",
-                        negate=False, occupied=0.65, free=0.196) -> np.ndarray:
-    """map_server's pixel rule, written out again: 1 occupied, 0 free, -1 unknown."""
+def _expected_occupancy(grey: np.ndarray, alpha, n_colour: int, white: float = 255.0, *,
+                        mode="trinary", negate=False, occupied=0.65, free=0.196) -> np.ndarray:
+    """map_server's pixel rule, written out again: 1 occupied, 0 free, -1 unknown.
+    ``white`` is the grey level of white (255, 65535, a Netpbm maxval); the
+    occupancy is (white - v) / white, one division, as documented by load_map."""
     if mode == "trinary" and alpha is not None:
-        grey = (grey * n_colour + alpha) / (n_colour + 1)
-    v = 255.0 - grey if negate else grey
+        grey = (grey * n_colour + alpha) / (n_colour + 1)  # alpha only with 8-bit colour
+    v = white - grey if negate else grey
     if mode == "raw":
+        v = v * (255.0 / white) if white != 255.0 else v
         p, known = v / 100.0, v <= 100.0
     else:
-        p = (255.0 - v) / 255.0
+        p = (white - v) / white
         known = np.ones(v.shape, bool) if (mode != "scale" or alpha is None) else alpha >= 255
     occ = np.full(v.shape, -1, np.int8)
     occ[known & (p < free)] = 0
@@ -634,7 +637,7 @@ def _expected_occupancy(grey: np.ndarray, alpha, n_colour: int, *, mode="trinary
 
 
 def _decode_for_reference(path: Path):
-    """(grey, alpha, n_colour) of the plain image modes, or None to abstain."""
+    """(grey, alpha, n_colour, white) of the plain image modes, or None to abstain."""
     from PIL import Image
 
     with warnings.catch_warnings():
@@ -644,16 +647,16 @@ def _decode_for_reference(path: Path):
             mode = im.mode
             arr = np.asarray(im)
     if mode == "1":
-        return arr.astype(np.float64) * 255.0, None, 1
+        return arr.astype(np.float64) * 255.0, None, 1, 255.0
     if mode == "L":
-        return arr.astype(np.float64), None, 1
+        return arr.astype(np.float64), None, 1, 255.0
     if mode == "RGB":
-        return arr.astype(np.float64).mean(axis=-1), None, 3
+        return arr.astype(np.float64).mean(axis=-1), None, 3, 255.0
     if mode in ("LA", "RGBA"):
         c = arr[..., :-1].astype(np.float64)
-        return c.mean(axis=-1), arr[..., -1].astype(np.float64), c.shape[-1]
+        return c.mean(axis=-1), arr[..., -1].astype(np.float64), c.shape[-1], 255.0
     if mode in ("I;16", "I;16B", "I;16L"):
-        return arr.astype(np.float64) * (255.0 / 65535.0), None, 1
+        return arr.astype(np.float64), None, 1, 65535.0
     return None
 
 
@@ -662,8 +665,8 @@ _NETPBM_HEADER = re.compile(rb"P([2356])" + (_SEP + rb"([0-9]{1,9})") * 3 + rb"[
 
 
 def reference_netpbm(data: bytes):
-    """(grey, None, n_colour) of a PGM/PPM by the Netpbm format's own definition, with
-    samples scaled by 255 / maxval; :data:`INVALID` for a raster too short or a sample
+    """(grey, None, n_colour, maxval) of a PGM/PPM by the Netpbm format's own definition
+    (grey in samples, maxval white); :data:`INVALID` for a raster too short or a sample
     above maxval; None (abstain) for anything unusual (form feeds or a comment right
     after the maxval, comments in a plain raster, zero sizes, huge sizes)."""
     m = _NETPBM_HEADER.match(data)
@@ -695,8 +698,8 @@ def reference_netpbm(data: bytes):
         samples = np.array(struct.unpack(fmt, rest[: n * size]), dtype=np.float64)
     if (samples > maxval).any():
         return INVALID
-    grey = (samples * (255.0 / maxval)).reshape(h, w, channels).mean(axis=-1)
-    return grey, None, channels
+    grey = samples.reshape(h, w, channels).mean(axis=-1)
+    return grey, None, channels, float(maxval)
 
 
 def reference_image(path, data: bytes):
@@ -708,8 +711,7 @@ def reference_image(path, data: bytes):
     dec = _decode_for_reference(path)
     if dec is None or dec[0].ndim != 2 or dec[0].size == 0:
         return None
-    grey, alpha, n = dec
-    occ = _expected_occupancy(grey, alpha, n)
+    occ = _expected_occupancy(*dec)
     return np.where(occ == 0, 0, 1).astype(np.int8)
 
 
@@ -835,7 +837,7 @@ def reference_ros(path: Path, data: bytes):
     dec = _decode_for_reference(img)
     if dec is None or dec[1] is not None or dec[2] != 1:
         return None
-    occ = _expected_occupancy(dec[0], None, 1, mode=mode, negate=bool(negate),
+    occ = _expected_occupancy(dec[0], None, 1, dec[3], mode=mode, negate=bool(negate),
                               occupied=occ_t, free=free_t)
     labels = np.where(occ == 0, 0, 1).astype(np.int8)
     o = tuple(float(v) for v in origin) + ((0.0,) if len(origin) == 2 else ())

@@ -168,38 +168,62 @@ def test_an_odd_maxval_pgm_reads_within_the_hang_bound(tmp_path):
     assert o.accepted
 
 
-def _occupancy_labels(samples: np.ndarray, maxval: int) -> np.ndarray:
-    """map_server's trinary rule on p = 1 - s / maxval, unknown as obstacle, written
-    with exact rational arithmetic (no 255 scale at all)."""
+def _exact_labels(samples: np.ndarray, maxval: int, *, negate: bool, unknown: str):
+    """map_server's trinary rule in exact rational arithmetic on p = (maxval - s) / maxval
+    (s / maxval negated) against the thresholds as written, 0.196 and 0.65."""
     from fractions import Fraction
 
-    p = np.vectorize(lambda s: Fraction(int(maxval - s), maxval))(samples)
-    free = p < Fraction(196, 1000)
-    return np.where(free, 0, 1).astype(np.int8)
+    def label(s):
+        p = Fraction(int(s) if negate else int(maxval - s), maxval)
+        if p < Fraction("0.196"):
+            return 0
+        if p > Fraction("0.65"):
+            return 1
+        return 1 if unknown == "obstacle" else 0
+
+    return np.vectorize(label)(samples).astype(np.int8)
 
 
-@pytest.mark.parametrize("maxval", [1, 3, 7, 100, 254, 255, 256, 1000, 4095, 65534, 65535])
+@pytest.mark.parametrize("maxval", [1, 3, 7, 20, 100, 250, 254, 255, 256, 500, 1000, 4095,
+                                    65534, 65535])
 def test_any_maxval_reads_as_the_fraction_of_maxval(tmp_path, maxval):
-    """Binary and plain PGMs of every maxval give the occupancy ``1 - s/maxval``;
-    samples are drawn away from the thresholds so that rounding cannot decide."""
+    """Binary and plain PGMs of every maxval give the occupancy (maxval - s) / maxval,
+    levels exactly at a threshold included (804 of 1000 is 0.196: not free)."""
     rng = np.random.default_rng(maxval)
-    p = rng.choice([0.0, 0.1, 0.3, 0.5, 0.9, 1.0], (7, 9))
-    s = np.round((1 - p) * maxval).astype(np.int64)
-    far = np.abs((maxval - s) / maxval - 0.196) > 1e-9
-    s[~far] = maxval
-    want = _occupancy_labels(s, maxval)
-    wide = maxval > 255
-    raw = s.astype(">u2" if wide else "u1").tobytes()
+    s = rng.integers(0, maxval + 1, 60)
+    for p in (0.196, 0.65, 1 - 0.196, 1 - 0.65):  # levels at the thresholds, if any
+        if float(p * maxval).is_integer():
+            s = np.append(s, [round((1 - p) * maxval)] * 3)
+    s = np.resize(s, (6, len(s) // 6 + 1))
+    h, w = s.shape
+    raw = s.astype(">u2" if maxval > 255 else "u1").tobytes()
     plain = "\n".join(" ".join(map(str, row)) for row in s).encode()
-    for name, blob in [("b.pgm", b"P5\n# any maxval\n9 7\n%d\n" % maxval + raw),
-                       ("p.pgm", b"P2\n9 7 %d\n" % maxval + plain + b"\n")]:
+    for name, blob in [("b.pgm", b"P5\n# any maxval\n%d %d\n%d\n" % (w, h, maxval) + raw),
+                       ("p.pgm", b"P2\n%d %d %d\n" % (w, h, maxval) + plain + b"\n")]:
         (tmp_path / name).write_bytes(blob)
-        np.testing.assert_array_equal(rg.load_map(tmp_path / name).labels, want)
+        for negate in (False, True):
+            for unknown in ("obstacle", "free"):
+                got = rg.load_map(tmp_path / name, negate=negate, unknown=unknown).labels
+                want = _exact_labels(s, maxval, negate=negate, unknown=unknown)
+                np.testing.assert_array_equal(got, want, err_msg=f"{name} {negate} {unknown}")
+
+
+def test_a_16_bit_pgm_and_png_read_alike(tmp_path):
+    from PIL import Image
+
+    s = np.random.default_rng(3).integers(0, 65536, (30, 20)).astype(np.uint16)
+    s[0, :4] = [52690, 52691, 22937, 22938]  # either side of p = 0.196 and p = 0.65
+    (tmp_path / "m.pgm").write_bytes(b"P5\n20 30\n65535\n" + s.astype(">u2").tobytes())
+    Image.fromarray(s).save(tmp_path / "m.png")
+    a, b = rg.load_map(tmp_path / "m.pgm"), rg.load_map(tmp_path / "m.png")
+    np.testing.assert_array_equal(a.labels, b.labels)
+    np.testing.assert_array_equal(a.labels, _exact_labels(s, 65535, negate=False,
+                                                          unknown="obstacle"))
 
 
 @pytest.mark.parametrize("maxval", [255, 65535])
 def test_standard_maxvals_read_as_pillow_decodes_them(tmp_path, maxval):
-    """Where Pillow's own (C) decoders apply, the grey levels are Pillow's."""
+    """Where Pillow's own (C) decoders apply, the samples are Pillow's."""
     from PIL import Image
 
     rng = np.random.default_rng(1)
@@ -209,9 +233,9 @@ def test_standard_maxvals_read_as_pillow_decodes_them(tmp_path, maxval):
     f = tmp_path / "m.pgm"
     f.write_bytes(blob)
     with Image.open(f) as im:
-        pil = np.asarray(im).astype(np.float64) * (255.0 / maxval)
-    grey, alpha, n = rg.io._read_image(f)
-    assert alpha is None and n == 1
+        pil = np.asarray(im).astype(np.float64)
+    grey, alpha, n, white = rg.io._read_image(f)
+    assert alpha is None and n == 1 and white == maxval
     np.testing.assert_array_equal(grey, pil)
 
 
@@ -221,11 +245,11 @@ def test_plain_and_binary_colour_maps_agree(tmp_path):
     (tmp_path / "b.ppm").write_bytes(b"P6 4 5 1000\n" + s.astype(">u2").tobytes())
     (tmp_path / "p.ppm").write_bytes(b"P3\n# c\n4 5\n1000\n"
                                      + " ".join(map(str, s.ravel())).encode())
-    gb, _, nb = rg.io._read_image(tmp_path / "b.ppm")
-    gp, _, np_ = rg.io._read_image(tmp_path / "p.ppm")
-    assert nb == np_ == 3
+    gb, _, nb, wb = rg.io._read_image(tmp_path / "b.ppm")
+    gp, _, np_, wp = rg.io._read_image(tmp_path / "p.ppm")
+    assert nb == np_ == 3 and wb == wp == 1000
     np.testing.assert_array_equal(gb, gp)
-    np.testing.assert_allclose(gb, s.mean(axis=-1) * 0.255, rtol=1e-12)
+    np.testing.assert_allclose(gb, s.mean(axis=-1), rtol=1e-12)
 
 
 @pytest.mark.parametrize("blob, fragment", [
