@@ -41,12 +41,17 @@ import numpy as np
 import resistgrid as rg
 
 RELAXATIONS = ("jacobi", "gauss-seidel", "sor")
+#: 3-D direct solves are timed up to this many unknowns (a 32^3 box problem).
+DIRECT_3D_LIMIT = 40_000
 ALL_METHODS = ("spsolve", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid")
 
-#: Doubles (8 B) per cell a multigrid-CG iteration streams on the finest
-#: level, by dimension: two fused sweeps (with residual/restriction and
-#: prolongation/copy-out), the operator, and the two vector updates.
-STREAMS = {2: 30.0, 3: 33.0}
+#: Doubles (8 B) per cell a multigrid-CG iteration must stream on the finest
+#: level, by dimension: the fused forward sweep with residual and restriction
+#: (reads x, b, w, d, the d conductances and the int32 aggregate map, writes
+#: x), the fused prolongation and backward sweep (the same less d), the
+#: operator (p, d, conductances -> q) and the two vector updates (x, r, p, q
+#: -> x, r; z, p -> p).  The coarse levels are not counted.
+STREAMS = {2: 28.0, 3: 31.0}
 
 
 # -- the worker: one (problem, method) in a fresh process ------------------------------
@@ -122,6 +127,9 @@ def worker(job: dict) -> dict:
         est = rg.solvers.direct_memory_estimate(net.n_unknowns, net.ndim)
         if est > job["direct_limit"]:
             return {**out, "skipped": f"factor would need ~{est / 2**30:.0f} GB"}
+        if net.ndim >= 3 and net.n_unknowns > DIRECT_3D_LIMIT:
+            # SuperLU on 3-D grids: ~90 s at 100k unknowns here, growing ~n^2
+            return {**out, "skipped": f"estimated > {90 * (net.n_unknowns / 1e5) ** 2:.0f} s"}
     if method in RELAXATIONS:
         job["maxiter"] = _relax_budget(net, method, tol, job["budget"])
     base = _status_mb("VmRSS")
@@ -205,21 +213,21 @@ def _label(spec: dict) -> str:
 
 def problems(quick: bool) -> tuple[list, list]:
     """(main problems every method runs on, extra problems for the fast methods)."""
+    have_maps = (C.MAPS / "movingai").is_dir()
     if quick:
         main = [dict(kind="boxes", shape=[256, 256]), dict(kind="boxes", shape=[512, 512]),
-                dict(kind="boxes", shape=[48, 48, 48]), dict(kind="boxes", shape=[64, 64, 64])]
-        extra = [dict(kind="boxes", shape=[512, 512], bc="neumann"),
-                 dict(kind="boxes", shape=[511, 509], periodic=True)]
-        if (C.MAPS / "movingai").is_dir():
+                dict(kind="boxes", shape=[32, 32, 32])]
+        extra = [dict(kind="boxes", shape=[512, 512], bc="neumann")]
+        if have_maps:
             extra.append(dict(kind="map", name="maze512-4-0"))
         return main, extra
     main = [dict(kind="boxes", shape=[n, n]) for n in (256, 512, 1024)]
-    main += [dict(kind="boxes", shape=[n, n, n]) for n in (64, 96, 128)]
+    main += [dict(kind="boxes", shape=[n, n, n]) for n in (32, 64, 96, 128)]
     extra = [dict(kind="boxes", shape=[1024, 1024], bc="neumann"),
              dict(kind="boxes", shape=[1023, 1025], periodic=True),
              dict(kind="boxes", shape=[128, 128, 128], bc="neumann"),
              dict(kind="boxes", shape=[95, 97, 96], periodic=True, bc="neumann", source=True)]
-    if (C.MAPS / "movingai").is_dir():
+    if have_maps:
         extra += [dict(kind="map", name=m) for m in
                   ("maze512-4-0", "8room_000", "random512-10-0", "AR0011SR", "Boston_0_256")]
     return main, extra
@@ -240,7 +248,7 @@ def main(argv=None) -> int:
         print(json.dumps(worker(json.loads(args.worker))))
         return 0
     quick = args.quick
-    budget = 2.0 if quick else 8.0
+    budget = 1.0 if quick else 6.0
     timeout = 120.0 if quick else 300.0
     direct_limit = 3e9
     t_start = time.perf_counter()
@@ -249,8 +257,10 @@ def main(argv=None) -> int:
     rows = []
     jobs = [(p, m) for p in main_probs for m in ALL_METHODS]
     jobs += [(p, m) for p in extra_probs for m in ("spsolve", "amg", "multigrid")]
-    jobs += [(p, "multigrid-1e-14") for p in main_probs + extra_probs]
-    jobs += [(main_probs[-4 if not quick else 1], "resolve"), (main_probs[-1], "resolve")]
+    jobs += [(p, "multigrid-1e-14") for p in (main_probs if quick else main_probs + extra_probs)]
+    big2d = [p for p in main_probs if len(p["shape"]) == 2][-1]
+    big3d = [p for p in main_probs if len(p["shape"]) == 3][-1]
+    jobs += [(big2d, "resolve")] + ([] if quick else [(big3d, "resolve")])
     for spec, method in jobs:
         ndim = 2 if spec["kind"] == "map" else len(spec["shape"])
         tol = 1e-14 if method == "multigrid-1e-14" else args.tol

@@ -142,7 +142,7 @@ def test_aggregates_are_connected_pieces_of_blocks(name):
     """An aggregate never joins cells across a wall or an open edge."""
     _grid, net = _network(name, "neumann")
     F = M.GridLevel.from_network(net)
-    n_agg, _ = K.block_aggregate(F.unknown, *F.g, *F.per, F.agg)
+    n_agg, _ = K.block_aggregate(F.unknown, *F.g, *F.per, F.agg, F.n_unknowns)
     agg = F.agg.reshape(-1)
     nd = net.ndim
     blocks = np.stack(np.unravel_index(np.arange(net.size), net.shape), axis=1) // 2
@@ -174,7 +174,7 @@ def test_walls_split_blocks():
     for bc in BCS:
         net = rg.build_network(rg.Grid(lab), bc=bc)
         F = M.GridLevel.from_network(net)
-        K.block_aggregate(F.unknown, *F.g, *F.per, F.agg)
+        K.block_aggregate(F.unknown, *F.g, *F.per, F.agg, F.n_unknowns)
         agg = F.agg.reshape(net.shape)
         assert agg[2, 2] >= 0 and agg[3, 3] >= 0 and agg[2, 2] != agg[3, 3]
         assert agg[2, 3] == agg[3, 2] == -1
@@ -301,6 +301,18 @@ def test_choose_method_picks_multigrid_for_large_systems():
     assert choose_method(10**5, 1) == "direct"
     grid = rg.gallery.boxes((400, 400))
     assert rg.solve(grid).method == "multigrid"
+
+
+def test_auto_converges_multigrid_to_the_float64_floor():
+    """auto's multigrid keeps going past tol=1e-10 to AUTO_FLOOR, which keeps the
+    order of the far field; an explicit method stops at tol."""
+    grid = rg.gallery.boxes((160, 160), seed=2)
+    auto = rg.solve(grid)
+    assert auto.method == "multigrid"
+    assert auto.residual_history[-1] <= rg.solvers.AUTO_FLOOR
+    explicit = rg.solve(grid, method="multigrid")
+    assert 1e-14 < explicit.residual_history[-1] <= 1e-10
+    assert auto.iterations > explicit.iterations
 
 
 @settings(max_examples=40)

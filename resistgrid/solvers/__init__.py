@@ -22,6 +22,7 @@ __all__ = [
     "Hierarchy",
     "build_hierarchy",
     "choose_method",
+    "direct_affordable",
     "colouring",
     "direct_memory_estimate",
     "optimal_omega",
@@ -32,8 +33,22 @@ __all__ = [
 METHODS = ("auto", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid")
 
 #: Largest number of unknowns that ``method="auto"`` hands to the direct
-#: solver; above it the multigrid wins (measured with benchmarks/bench_solvers.py).
-DIRECT_LIMIT = {1: 10**7, 2: 120_000, 3: 30_000}
+#: solver; above it the multigrid (setup and solve) is faster.  Measured on
+#: box-obstacle grids with a fresh network each time, OPENBLAS_NUM_THREADS=1:
+#: 2-D 64^2 (3.4k unknowns) direct 8.9 ms, multigrid 6.9 ms; 32^2 direct
+#: 2.7 ms, multigrid 5.0 ms; 3-D 8^3 (436) direct 2.3 ms, multigrid 1.6 ms.
+#: A 1-D chain's factor is banded: direct wins at every size that fits.
+DIRECT_LIMIT = {1: 10**7, 2: 2_500, 3: 400}
+
+#: Largest number of unknowns whose sparse LU is cheap enough to take when
+#: exactness matters more than speed (seconds and about a gigabyte at the top).
+DIRECT_AFFORDABLE = {1: 10**7, 2: 120_000, 3: 30_000}
+
+#: Relative residual that ``method="auto"`` drives the multigrid to at least:
+#: the floor of float64, so that the potential keeps its order far from the
+#: goal, where it sits within 1e-10 of the high rail (about 40 % more cycles
+#: than 1e-10; see benchmarks/README.md).
+AUTO_FLOOR = 1e-14
 
 
 def choose_method(n_unknowns: int, ndim: int) -> str:
@@ -45,8 +60,20 @@ def choose_method(n_unknowns: int, ndim: int) -> str:
     >>> choose_method(1_000, 2), choose_method(10**6, 2)
     ('direct', 'multigrid')
     """
-    limit = DIRECT_LIMIT.get(ndim, 20_000)
+    limit = DIRECT_LIMIT.get(ndim, 300)
     return "direct" if n_unknowns <= limit else "multigrid"
+
+
+def direct_affordable(n_unknowns: int, ndim: int) -> bool:
+    """Whether a sparse LU of a system this large is affordable (``DIRECT_AFFORDABLE``).
+
+    For callers that want an exact factorisation when it is cheap enough,
+    whichever method would be fastest.
+
+    >>> direct_affordable(50_000, 2), direct_affordable(10**6, 2)
+    (True, False)
+    """
+    return n_unknowns <= DIRECT_AFFORDABLE.get(ndim, 20_000)
 
 
 def _check_x0(x0, shape):
@@ -86,6 +113,8 @@ def solve_network(
     x0 = _check_x0(x0, net.shape)
     if method == "auto":
         method = choose_method(net.n_unknowns, net.ndim)
+        if method == "multigrid":
+            tol = min(tol, AUTO_FLOOR)
     if net.n_unknowns == 0:
         return net.lift(np.zeros(0)), method, {"iterations": 0, "history": []}
     if method in RELAXATIONS:
@@ -136,8 +165,10 @@ keyword-only
         multigrid preconditioned CG (pyamg).  ``"multigrid"``: the
         matrix-free geometric aggregation multigrid as a CG preconditioner,
         working on the grid's conductances directly (hierarchy kept on the
-        network).  ``"auto"``: direct for small systems, ``"multigrid"``
-        otherwise (:func:`choose_method`).
+        network).  ``"auto"``: the fastest (:func:`choose_method`): direct
+        for small systems, otherwise the multigrid converged to at least
+        ``AUTO_FLOOR`` (1e-14), which keeps the order of the far field for
+        about 40 % more cycles than 1e-10.
     tol : float, keyword-only
         Relative residual ``||b - A x|| / ||b||`` at which iterative methods
         stop.

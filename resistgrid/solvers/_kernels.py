@@ -43,7 +43,6 @@ __all__ = [
     "edges_to_csr",
     "grid_prolong_sweep",
     "grid_setup",
-    "grid_sweep",
     "grid_sweep_restrict",
     "update_p",
     "update_xr",
@@ -183,7 +182,8 @@ def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
             for u in range(cnt):
                 k = k_first + 2 * u
                 s = b[i, j, k]
-                s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
+                s += g2[i, j, k] * x[i, j, k + 1]
+                s += g2[i, j, k - 1] * x[i, j, k - 1]
                 if jp >= 0:
                     s += g1[i, j, k] * x[i, jp, k]
                 if jm >= 0:
@@ -217,215 +217,111 @@ def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
 
 @njit(**_opts)
 def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, rc):
-    """``rc[agg] += b - A x`` over rows ``j_lo .. j_hi - 1`` of plane ``i``:
-    every cell (``colour < 0``) or the cells of one colour."""
+    """``rc[agg] += b - A x`` over the colour-``colour`` cells of rows
+    ``j_lo .. j_hi - 1`` of plane ``i``."""
     n0, n1, n2 = x.shape
-    if colour < 0:
-        for j in range(j_lo, j_hi):
-            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
-            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
-            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
-            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
-            kind = 2
-            if jp >= 0 and jm >= 0:
-                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-            k0 = 0
-            klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
-            first = k0 == 0
-            last = klast == n2 - 1 and klast > 0
-            k_first = k0 + 1 if first else k0
-            k_end = klast - 1 if last else klast
-            cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
-            pre = -1
-            post = -1
-            if False:
-                pre = klast if last else -1
-                post = 0 if first else -1
-            else:
-                pre = 0 if first else -1
-                post = klast if last else -1
-            if pre >= 0:
-                k = pre
-                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-                if jp >= 0:
-                    s += g1[i, j, k] * x[i, jp, k]
-                if jm >= 0:
-                    s += g1[i, jm, k] * x[i, jm, k]
-                if ip >= 0:
-                    s += g0[i, j, k] * x[ip, j, k]
-                if im >= 0:
-                    s += g0[im, j, k] * x[im, j, k]
+    for j in range(j_lo, j_hi):
+        ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+        im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+        jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+        jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+        kind = 2
+        if jp >= 0 and jm >= 0:
+            kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
+        k0 = (i + j + colour) & 1
+        klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
+        first = k0 == 0
+        last = klast == n2 - 1 and klast > 0
+        k_first = k0 + 2 if first else k0
+        k_end = klast - 2 if last else klast
+        cnt = (k_end - k_first) // 2 + 1 if k_end >= k_first else 0
+        pre = 0 if first else -1
+        post = klast if last else -1
+        if pre >= 0:
+            k = pre
+            s = float(b[i, j, k]) - float(d[i, j, k]) * float(x[i, j, k])
+            if k + 1 < n2:
+                s += float(g2[i, j, k]) * float(x[i, j, k + 1])
+            elif p2:
+                s += float(g2[i, j, k]) * float(x[i, j, 0])
+            if k > 0:
+                s += float(g2[i, j, k - 1]) * float(x[i, j, k - 1])
+            elif p2:
+                s += float(g2[i, j, n2 - 1]) * float(x[i, j, n2 - 1])
+            if jp >= 0:
+                s += float(g1[i, j, k]) * float(x[i, jp, k])
+            if jm >= 0:
+                s += float(g1[i, jm, k]) * float(x[i, jm, k])
+            if ip >= 0:
+                s += float(g0[i, j, k]) * float(x[ip, j, k])
+            if im >= 0:
+                s += float(g0[im, j, k]) * float(x[im, j, k])
+            a = agg[i, j, k]
+            if a >= 0:
+                rc[a] += s
+        if kind == 0:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                s = float(b[i, j, k]) - float(d[i, j, k]) * float(x[i, j, k])
+                s += (float(g2[i, j, k]) * float(x[i, j, k + 1])
+                    + float(g2[i, j, k - 1]) * float(x[i, j, k - 1])
+                    + float(g1[i, j, k]) * float(x[i, jp, k])
+                    + float(g1[i, jm, k]) * float(x[i, jm, k]))
                 a = agg[i, j, k]
                 if a >= 0:
                     rc[a] += s
-            if kind == 0:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
-                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            elif kind == 1:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
-                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
-                        + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            else:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                    s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                    if jp >= 0:
-                        s += g1[i, j, k] * x[i, jp, k]
-                    if jm >= 0:
-                        s += g1[i, jm, k] * x[i, jm, k]
-                    if ip >= 0:
-                        s += g0[i, j, k] * x[ip, j, k]
-                    if im >= 0:
-                        s += g0[im, j, k] * x[im, j, k]
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            if post >= 0:
-                k = post
-                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-                if jp >= 0:
-                    s += g1[i, j, k] * x[i, jp, k]
-                if jm >= 0:
-                    s += g1[i, jm, k] * x[i, jm, k]
-                if ip >= 0:
-                    s += g0[i, j, k] * x[ip, j, k]
-                if im >= 0:
-                    s += g0[im, j, k] * x[im, j, k]
+        elif kind == 1:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                s = float(b[i, j, k]) - float(d[i, j, k]) * float(x[i, j, k])
+                s += (float(g2[i, j, k]) * float(x[i, j, k + 1])
+                    + float(g2[i, j, k - 1]) * float(x[i, j, k - 1])
+                    + float(g1[i, j, k]) * float(x[i, jp, k])
+                    + float(g1[i, jm, k]) * float(x[i, jm, k])
+                    + float(g0[i, j, k]) * float(x[ip, j, k])
+                    + float(g0[im, j, k]) * float(x[im, j, k]))
                 a = agg[i, j, k]
                 if a >= 0:
                     rc[a] += s
-    else:
-        for j in range(j_lo, j_hi):
-            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
-            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
-            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
-            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
-            kind = 2
-            if jp >= 0 and jm >= 0:
-                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-            k0 = (i + j + colour) & 1
-            klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
-            first = k0 == 0
-            last = klast == n2 - 1 and klast > 0
-            k_first = k0 + 2 if first else k0
-            k_end = klast - 2 if last else klast
-            cnt = (k_end - k_first) // 2 + 1 if k_end >= k_first else 0
-            pre = -1
-            post = -1
-            if False:
-                pre = klast if last else -1
-                post = 0 if first else -1
-            else:
-                pre = 0 if first else -1
-                post = klast if last else -1
-            if pre >= 0:
-                k = pre
-                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
+        else:
+            for u in range(cnt):
+                k = k_first + 2 * u
+                s = float(b[i, j, k]) - float(d[i, j, k]) * float(x[i, j, k])
+                s += float(g2[i, j, k]) * float(x[i, j, k + 1])
+                s += float(g2[i, j, k - 1]) * float(x[i, j, k - 1])
                 if jp >= 0:
-                    s += g1[i, j, k] * x[i, jp, k]
+                    s += float(g1[i, j, k]) * float(x[i, jp, k])
                 if jm >= 0:
-                    s += g1[i, jm, k] * x[i, jm, k]
+                    s += float(g1[i, jm, k]) * float(x[i, jm, k])
                 if ip >= 0:
-                    s += g0[i, j, k] * x[ip, j, k]
+                    s += float(g0[i, j, k]) * float(x[ip, j, k])
                 if im >= 0:
-                    s += g0[im, j, k] * x[im, j, k]
+                    s += float(g0[im, j, k]) * float(x[im, j, k])
                 a = agg[i, j, k]
                 if a >= 0:
                     rc[a] += s
-            if kind == 0:
-                for u in range(cnt):
-                    k = k_first + 2 * u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
-                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            elif kind == 1:
-                for u in range(cnt):
-                    k = k_first + 2 * u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k] + (
-                        g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                        + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
-                        + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            else:
-                for u in range(cnt):
-                    k = k_first + 2 * u
-                    s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                    s += g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
-                    if jp >= 0:
-                        s += g1[i, j, k] * x[i, jp, k]
-                    if jm >= 0:
-                        s += g1[i, jm, k] * x[i, jm, k]
-                    if ip >= 0:
-                        s += g0[i, j, k] * x[ip, j, k]
-                    if im >= 0:
-                        s += g0[im, j, k] * x[im, j, k]
-                    a = agg[i, j, k]
-                    if a >= 0:
-                        rc[a] += s
-            if post >= 0:
-                k = post
-                s = b[i, j, k] - d[i, j, k] * x[i, j, k]
-                if k + 1 < n2:
-                    s += g2[i, j, k] * x[i, j, k + 1]
-                elif p2:
-                    s += g2[i, j, k] * x[i, j, 0]
-                if k > 0:
-                    s += g2[i, j, k - 1] * x[i, j, k - 1]
-                elif p2:
-                    s += g2[i, j, n2 - 1] * x[i, j, n2 - 1]
-                if jp >= 0:
-                    s += g1[i, j, k] * x[i, jp, k]
-                if jm >= 0:
-                    s += g1[i, jm, k] * x[i, jm, k]
-                if ip >= 0:
-                    s += g0[i, j, k] * x[ip, j, k]
-                if im >= 0:
-                    s += g0[im, j, k] * x[im, j, k]
-                a = agg[i, j, k]
-                if a >= 0:
-                    rc[a] += s
+        if post >= 0:
+            k = post
+            s = float(b[i, j, k]) - float(d[i, j, k]) * float(x[i, j, k])
+            if k + 1 < n2:
+                s += float(g2[i, j, k]) * float(x[i, j, k + 1])
+            elif p2:
+                s += float(g2[i, j, k]) * float(x[i, j, 0])
+            if k > 0:
+                s += float(g2[i, j, k - 1]) * float(x[i, j, k - 1])
+            elif p2:
+                s += float(g2[i, j, n2 - 1]) * float(x[i, j, n2 - 1])
+            if jp >= 0:
+                s += float(g1[i, j, k]) * float(x[i, jp, k])
+            if jm >= 0:
+                s += float(g1[i, jm, k]) * float(x[i, jm, k])
+            if ip >= 0:
+                s += float(g0[i, j, k]) * float(x[ip, j, k])
+            if im >= 0:
+                s += float(g0[im, j, k]) * float(x[im, j, k])
+            a = agg[i, j, k]
+            if a >= 0:
+                rc[a] += s
 
 
 @njit(**_opts)
@@ -449,14 +345,8 @@ def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
             k_first = k0 + 1 if first else k0
             k_end = klast - 1 if last else klast
             cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
-            pre = -1
-            post = -1
-            if False:
-                pre = klast if last else -1
-                post = 0 if first else -1
-            else:
-                pre = 0 if first else -1
-                post = klast if last else -1
+            pre = 0 if first else -1
+            post = klast if last else -1
             if pre >= 0:
                 k = pre
                 s = d[i, j, k] * p[i, j, k]
@@ -505,7 +395,8 @@ def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
                 for u in range(cnt):
                     k = k_first + u
                     s = d[i, j, k] * p[i, j, k]
-                    s -= g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                    s -= g2[i, j, k] * p[i, j, k + 1]
+                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
                     if jp >= 0:
                         s -= g1[i, j, k] * p[i, jp, k]
                     if jm >= 0:
@@ -547,24 +438,32 @@ def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
 
 @njit(**_opts)
 def _prolong_rows(x, agg, ec, alpha, i, j_lo, j_hi):
+    """``x += alpha ec[agg]`` over the rows, where ``agg >= 0`` (branch-free)."""
     n2 = x.shape[2]
     for j in range(j_lo, j_hi):
         for k in range(n2):
             a = agg[i, j, k]
-            if a >= 0:
-                x[i, j, k] += alpha * ec[a]
+            x[i, j, k] += (alpha * (a >= 0)) * ec[max(a, 0)]
 
 
 @njit(**_opts)
-def _out_rows(x, b, out, i, j_lo, j_hi):
-    """``out = x`` over the rows; returns their ``b . x``."""
+def _zero_rows(x, i, j_lo, j_hi):
+    for j in range(j_lo, j_hi):
+        for k in range(x.shape[2]):
+            x[i, j, k] = 0.0
+
+
+@njit(**_opts)
+def _out_rows(x, b, out, copy, i, j_lo, j_hi):
+    """Returns ``b . x`` over the rows (in float64), and copies them to ``out``."""
     n2 = x.shape[2]
     dot = 0.0
     for j in range(j_lo, j_hi):
         for k in range(n2):
             v = x[i, j, k]
-            out[i, j, k] = v
-            dot += b[i, j, k] * v
+            if copy:
+                out[i, j, k] = v
+            dot += float(b[i, j, k]) * float(v)
     return dot
 
 
@@ -577,24 +476,7 @@ def _slab(t, planes, n1):
 
 
 @njit(**_opts)
-def grid_sweep(x, b, w, g0, g1, g2, p0, p1, p2, forward):
-    """One fused red-black Gauss-Seidel sweep (``forward=False``: its exact reverse)."""
-    n0, n1 = x.shape[0], x.shape[1]
-    planes = n0 > 1
-    m = n0 if planes else n1
-    for step in range(m + 1):
-        s = step if forward else m - step
-        for cc in range(2):
-            c = cc if forward else 1 - cc
-            t = s - c
-            if t < 0 or t >= m:
-                continue
-            i, jl, jh = _slab(t, planes, n1)
-            _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, not forward)
-
-
-@njit(**_opts)
-def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour):
+def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zero):
     """A forward sweep, then ``rc = P^T (b - A x)``, in one pass.
 
     The residual of plane (row) ``t`` is taken once planes ``t - 1 .. t + 1``
@@ -602,34 +484,45 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour):
     periodic axis (whose neighbour is the last plane).  With ``colour=0``
     only the red cells' residuals are summed: when red-black is a proper
     colouring the black cells, updated last from final red values, have
-    none.  ``colour=-1`` sums every cell.
+    none.  ``colour=-1`` sums every cell.  ``zero``: start from ``x = 0``,
+    clearing each plane just before the sweep first reads it.
     """
     n0, n1 = x.shape[0], x.shape[1]
     planes = n0 > 1
     m = n0 if planes else n1
     wrap = p0 if planes else p1
     rc[:] = 0.0
-    for s in range(m + 1):
-        for c in range(2):
-            t = s - c
+    if zero:
+        for t in (0, 1, m - 1):
             if 0 <= t < m:
                 i, jl, jh = _slab(t, planes, n1)
+                _zero_rows(x, i, jl, jh)
+    for s in range(m + 3):
+        if zero and 2 <= s + 1 < m - 1:
+            i, jl, jh = _slab(s + 1, planes, n1)
+            _zero_rows(x, i, jl, jh)
+        for c in range(2):
+            t = s - c
+            if s <= m and 0 <= t < m:
+                i, jl, jh = _slab(t, planes, n1)
                 _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, False)
-        t = s - 2
-        if t >= 0 and not (wrap and t == 0):
-            i, jl, jh = _slab(t, planes, n1)
-            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
-    for t in range(max(m - 1, 0), m):
+        # which plane's residual is due now
+        if s <= m:
+            t = s - 2 if s >= 2 and not (wrap and s == 2) else -1
+        elif s == m + 1:
+            t = m - 1
+        else:
+            t = 0 if wrap and m > 1 else -1
+        if t < 0:
+            continue
         i, jl, jh = _slab(t, planes, n1)
-        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
-    if wrap and m > 1:
-        i, jl, jh = _slab(0, planes, n1)
-        _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, colour, agg, rc)
+        for col in range(2 if colour < 0 else 1):
+            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, col, agg, rc)
 
 
 @njit(**_opts)
-def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out):
-    """``x += alpha P ec``, then a backward sweep, then ``out = x``, in one pass.
+def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out, copy):
+    """``x += alpha P ec``, then a backward sweep, then (``copy``) ``out = x``, in one pass.
 
     Returns ``b . x``.  The prolongation runs two planes ahead of the sweep
     (plane 0 of a periodic axis first), the copy-out right behind it.
@@ -657,7 +550,7 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out):
                 _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
         if s < m:
             i, jl, jh = _slab(s, planes, n1)
-            dot += _out_rows(x, b, out, i, jl, jh)
+            dot += _out_rows(x, b, out, copy, i, jl, jh)
     return dot
 
 
@@ -681,89 +574,65 @@ def update_p(p, z, beta):
 
 
 @njit(**_opts)
-def block_aggregate(unknown, g0, g1, g2, p0, p1, p2, agg):
+def block_aggregate(unknown, g0, g1, g2, p0, p1, p2, agg, cap):
     """Aggregate the unknowns by 2 x 2 x 2 blocks *and connectivity*.
 
     Each aggregate is one connected component, through conducting pairs, of
     the unknowns inside one block, so cells on the two sides of a wall or of
     an open edge are never lumped together.  Aggregates are numbered block
     by block in C order.  Fills ``agg`` (-1 at non-unknowns) and returns the
-    number of aggregates and their block coordinates (int64, shape (n, 3)).
+    number of aggregates and the (flat) block of each; ``cap`` bounds their
+    number (the count of unknowns will do).
     """
     n0, n1, n2 = unknown.shape
     m0, m1, m2 = (n0 + 1) // 2, (n1 + 1) // 2, (n2 + 1) // 2
-    cap = 1024
-    coords = np.empty((cap, 3), dtype=np.int64)
-    parent = np.empty(8, dtype=np.int64)
-    cell = np.empty((8, 3), dtype=np.int64)
+    block_of = np.empty(max(cap, 1), dtype=np.int64)
     label = np.empty(8, dtype=np.int64)
+    number = np.empty(8, dtype=np.int64)
     count = 0
     for bi in range(m0):
         for bj in range(m1):
             for bk in range(m2):
+                # slot s = 4 di + 2 dj + dk; label = smallest slot reachable
                 for s in range(8):
-                    parent[s] = -1
-                    i = 2 * bi + (s >> 2)
-                    j = 2 * bj + ((s >> 1) & 1)
-                    k = 2 * bk + (s & 1)
-                    if i < n0 and j < n1 and k < n2:
+                    i, j, k = 2 * bi + (s >> 2), 2 * bj + ((s >> 1) & 1), 2 * bk + (s & 1)
+                    inside = i < n0 and j < n1 and k < n2
+                    label[s] = s if inside and unknown[i, j, k] else -1
+                    if inside:
                         agg[i, j, k] = -1
-                        if unknown[i, j, k]:
-                            parent[s] = s
-                            cell[s, 0] = i
-                            cell[s, 1] = j
-                            cell[s, 2] = k
+                for _ in range(3):  # a 2 x 2 x 2 block has diameter 3
+                    for s in range(8):
+                        if label[s] < 0:
+                            continue
+                        i, j, k = 2 * bi + (s >> 2), 2 * bj + ((s >> 1) & 1), 2 * bk + (s & 1)
+                        for ax in range(3):
+                            bit = 4 >> ax
+                            if s & bit or label[s + bit] < 0:
+                                continue
+                            # the pair to the next cell, plus the wrap pair on a 2-cell axis
+                            if ax == 0:
+                                g = g0[i, j, k] + (g0[1, j, k] if p0 and n0 == 2 else 0.0)
+                            elif ax == 1:
+                                g = g1[i, j, k] + (g1[i, 1, k] if p1 and n1 == 2 else 0.0)
+                            else:
+                                g = g2[i, j, k] + (g2[i, j, 1] if p2 and n2 == 2 else 0.0)
+                            if g > 0.0:
+                                low = min(label[s], label[s + bit])
+                                label[s] = low
+                                label[s + bit] = low
                 for s in range(8):
-                    if parent[s] < 0:
+                    number[s] = -1
+                for s in range(8):
+                    if label[s] < 0:
                         continue
-                    i, j, k = cell[s, 0], cell[s, 1], cell[s, 2]
-                    for ax in range(3):
-                        bit = 4 >> ax
-                        if s & bit:
-                            continue
-                        t = s + bit
-                        if parent[t] < 0:
-                            continue
-                        # the pair (i, j, k) -> t, plus the wrap pair when the axis has 2 cells
-                        if ax == 0:
-                            g = g0[i, j, k] + (g0[1, j, k] if (p0 and n0 == 2) else 0.0)
-                        elif ax == 1:
-                            g = g1[i, j, k] + (g1[i, 1, k] if (p1 and n1 == 2) else 0.0)
-                        else:
-                            g = g2[i, j, k] + (g2[i, j, 1] if (p2 and n2 == 2) else 0.0)
-                        if not g > 0.0:
-                            continue
-                        ra = s
-                        while parent[ra] != ra:
-                            ra = parent[ra]
-                        rb = t
-                        while parent[rb] != rb:
-                            rb = parent[rb]
-                        if ra < rb:
-                            parent[rb] = ra
-                        elif rb < ra:
-                            parent[ra] = rb
-                for s in range(8):
-                    label[s] = -1
-                for s in range(8):
-                    if parent[s] < 0:
-                        continue
-                    r = s
-                    while parent[r] != r:
-                        r = parent[r]
-                    if label[r] < 0:
-                        if count == cap:
-                            cap *= 2
-                            grown = np.empty((cap, 3), dtype=np.int64)
-                            grown[:count] = coords[:count]
-                            coords = grown
-                        label[r] = count
-                        coords[count, 0] = bi
-                        coords[count, 1] = bj
-                        coords[count, 2] = bk
+                    root = label[s]
+                    if number[root] < 0:
+                        number[root] = count
+                        block_of[count] = (bi * m1 + bj) * m2 + bk
                         count += 1
-                    agg[cell[s, 0], cell[s, 1], cell[s, 2]] = label[r]
-    return count, coords[:count].copy()
+                    i, j, k = 2 * bi + (s >> 2), 2 * bj + ((s >> 1) & 1), 2 * bk + (s & 1)
+                    agg[i, j, k] = number[root]
+    return count, block_of[:count].copy()
 
 
 @njit(**_opts)

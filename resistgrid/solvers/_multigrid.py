@@ -225,9 +225,12 @@ class GridLevel:
         """Aggregate by 2 x 2 x 2 blocks *and connectivity*; the Galerkin coarse
         graph.  None when no block splits (then :meth:`coarsen_blocks` is the
         same partition, and faster)."""
-        nc, coords = K.block_aggregate(self.unknown, *self.g, *self.per, self.agg)
+        nc, blocks = K.block_aggregate(self.unknown, *self.g, *self.per, self.agg,
+                                       self.n_unknowns)
         if nc == int(np.count_nonzero(_block_sum(self.unknown.view(np.uint8), range(3)))):
             return None
+        mshape = tuple((n + 1) // 2 for n in self.shape3)
+        coords = np.stack(np.unravel_index(blocks, mshape), axis=1).astype(np.int64)
         perm = _red_first(coords)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(nc, dtype=np.int32)
@@ -290,15 +293,23 @@ class GridLevel:
         return K.grid_apply(p, q, self.d, *self.g, *self.per)
 
     def sweep(self, x, b, forward: bool) -> None:
-        K.grid_sweep(x, b, self.w, *self.g, *self.per, forward)
+        """One forward sweep, or its reverse (the fused kernels without transfers)."""
+        if forward:
+            self.sweep_restrict(x, b, np.zeros(max(self.n, 1)))
+        else:
+            self.prolong_sweep(x, b, np.zeros(max(self.n, 1)), 0.0)
 
-    def sweep_restrict(self, x, b, rc) -> None:
+    def sweep_restrict(self, x, b, rc, zero=False) -> None:
+        """A forward sweep (from ``x = 0`` if ``zero``), then ``rc = P^T (b - A x)``."""
         K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg,
-                              rc.reshape(-1), self.colour)
+                              rc.reshape(-1), self.colour, zero)
 
     def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
+        """``x += alpha P ec``, a backward sweep, and (``out`` given) ``out = x``;
+        returns ``b . x``."""
         return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg,
-                                    ec.reshape(-1), alpha, x if out is None else out)
+                                    ec.reshape(-1), alpha, x if out is None else out,
+                                    out is not None and out is not x)
 
 
 class GraphLevel:
@@ -348,14 +359,16 @@ class GraphLevel:
     def sweep(self, x, b, forward: bool) -> None:
         K.csr_sweep(self.indptr, self.indices, self.data, self.w, x, b, forward)
 
-    def sweep_restrict(self, x, b, rc) -> None:
+    def sweep_restrict(self, x, b, rc, zero=False) -> None:
+        if zero:
+            x[...] = 0.0
         K.csr_sweep_restrict(self.indptr, self.indices, self.data, self.w, self.d, x, b,
                              self.agg, rc.reshape(-1))
 
     def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
         K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg,
                             ec.reshape(-1), alpha)
-        if out is not None:
+        if out is not None and out is not x:
             out[...] = x
         return float(np.dot(b, x))
 
@@ -382,14 +395,61 @@ class Hierarchy:
     Parameters
     ----------
     net : Network
-    alpha : float
+        Grids of one to three axes get a matrix-free finest level; more axes
+        a graph (CSR) finest level built from the reduced system.
+    alpha : float, keyword-only
         Over-correction factor of the piecewise-constant coarse correction;
         in (0, 2) the cycle is positive definite.
-    gamma : int
+    gamma : int, keyword-only
         Visits of each coarse level per visit of its parent: 1 for the
-        V-cycle, 2 for the W-cycle.
-    coarsest : int
-        Levels with at most this many nodes are solved exactly.
+        V-cycle, 2 (default) for the W-cycle.
+    coarsest : int, keyword-only
+        A level with at most this many unknowns is solved exactly (dense
+        Cholesky).
+
+    Attributes
+    ----------
+    fine : GridLevel or GraphLevel
+    levels : list of GridLevel or GraphLevel
+        The coarse levels, finest first: grids while plain 2^d blocks serve,
+        graphs from the first level whose blocks split across an open edge.
+    sizes : list of int
+        Cells of the finest level, then unknowns of each coarse level.
+
+    Notes
+    -----
+    With piecewise-constant prolongation :math:`P` the Galerkin coarse
+    operator :math:`P^T A P` is again a network: the conductance between two
+    aggregates is the sum of the fine conductances between them, the
+    conductance of an aggregate to the fixed nodes the sum of its cells'.
+    Blocks of :math:`2^d` cells coarsen a grid into a grid.  Where a block's
+    unknowns fall into pieces joined only outside the block, each piece is
+    its own aggregate if the pieces are separated by open edges (Neumann
+    walls), which is when lumping them would tie unrelated potentials; where
+    fixed nodes separate them (Dirichlet walls), both pieces are pinned near
+    the wall and the plain block is kept.
+
+    The cycle at a level is: one forward red-black Gauss-Seidel sweep, the
+    restriction :math:`P^T r`, ``gamma`` cycles on the level below, the
+    correction :math:`x \\mathrel{+}= \\alpha P e`, one backward sweep (the
+    exact reverse order).  Forward and backward sweeps are adjoint, so the
+    cycle is a symmetric positive definite preconditioner
+    :math:`B \\approx A^{-1}` for conjugate gradients.  The over-correction
+    :math:`\\alpha` makes up for piecewise-constant corrections being too
+    stiff (by about 2) for smooth errors.
+
+    References
+    ----------
+    D. Braess, "Towards algebraic multigrid for elliptic problems of second
+    order", Computing 55 (1995) 379-393 (over-corrected aggregation).
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.solvers import build_hierarchy
+    >>> net = rg.build_network(rg.gallery.boxes((64, 64)))
+    >>> build_hierarchy(net).sizes
+    [4096, 921, 251]
     """
 
     def __init__(self, net: Network, *, alpha: float = 1.5, gamma: int = 2,
@@ -470,21 +530,24 @@ class Hierarchy:
     def precondition(self, r: np.ndarray, z: np.ndarray) -> float:
         """``z = B r`` (one symmetric cycle from zero); returns ``r . z``."""
         F = self.fine
-        z[...] = 0.0
         if not self.levels:  # a tiny system: solved exactly
+            z[...] = 0.0
             self._inverse(r, z)
             return float(np.vdot(r, z))
         ec, rc = self._work[0]
-        F.sweep_restrict(z, r, rc)
+        F.sweep_restrict(z, r, rc, zero=True)
         ec[:] = 0.0
         visits = self.gamma if len(self.levels) > 1 else 1
         for _ in range(visits):
             self._cycle(0, ec, rc)
-        return F.prolong_sweep(z, r, ec, self.alpha, z)
+        return F.prolong_sweep(z, r, ec, self.alpha)
 
 
 def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
-    """The multigrid hierarchy of ``net``, cached on it."""
+    """The multigrid hierarchy of ``net``, built once and cached on the network.
+
+    ``kwargs`` go to :class:`Hierarchy` the first time.
+    """
     h = net._cache.get("multigrid")
     if h is None:
         h = Hierarchy(net, **kwargs)
@@ -527,11 +590,33 @@ def solve_multigrid(
 ) -> tuple[np.ndarray, dict]:
     """Multigrid-preconditioned conjugate gradients for the reduced system.
 
-    The unknowns are solved as ``y = phi - high``, so that the cells next to
-    the high rail keep their relative precision; the stop test is the
-    relative residual of the reduced system, ``||b - A x|| / ||b|| <= tol``,
-    checked on the true residual at the end.  Returns the full-grid
-    potential and an info dict.
+    Parameters
+    ----------
+    net : Network
+    tol : float, keyword-only
+        Relative residual ``||b - A x|| / ||b||`` of the reduced system at
+        which to stop, checked on the true residual at the end.
+    maxiter : int or None, keyword-only
+        Iteration cap (default 200); a :class:`ConvergenceWarning` if reached.
+    x0 : ndarray, optional, keyword-only
+        Full-grid start (values at the unknowns are used).
+
+    Returns
+    -------
+    phi : ndarray
+        Full-grid potential (fixed nodes at their voltage, floating cells at
+        the high rail).
+    info : dict
+        ``iterations``, ``history`` (relative residual per iteration),
+        ``converged``, ``levels`` (the hierarchy's sizes).
+
+    Notes
+    -----
+    The unknowns are solved as :math:`y = \\phi - V_{high}`.  Starting from
+    :math:`y = 0` puts every cell at the high rail, which is already close
+    for the far field (the start's relative residual is the goal's share of
+    :math:`b`), and the iterate's rounding is relative to the small
+    :math:`|y|` there.
     """
     h = build_hierarchy(net)
     shift = float(net.high)
