@@ -30,6 +30,10 @@ __all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid"]
 COARSEST = 300
 #: Stop coarsening when a level keeps more than this fraction of its nodes.
 STALL = 0.85
+#: Levels with at most this many cells are visited once per parent visit (a
+#: V-cycle at the bottom of the W-cycle): as accurate here, and the small
+#: levels' per-call cost no longer doubles down the hierarchy.
+W_MIN = 1500
 
 
 def diagonal_and_leak(net: Network) -> tuple[np.ndarray, np.ndarray]:
@@ -430,7 +434,8 @@ class Hierarchy:
     the wall and the plain block is kept.
 
     The cycle at a level is: one forward red-black Gauss-Seidel sweep, the
-    restriction :math:`P^T r`, ``gamma`` cycles on the level below, the
+    restriction :math:`P^T r`, ``gamma`` cycles on the level below (one if
+    that level has at most ``W_MIN`` cells), the
     correction :math:`x \\mathrel{+}= \\alpha P e`, one backward sweep (the
     exact reverse order).  Forward and backward sweeps are adjoint, so the
     cycle is a symmetric positive definite preconditioner
@@ -522,7 +527,8 @@ class Hierarchy:
         ec, rc = self._work[lev + 1]
         L.sweep_restrict(x, b, rc)
         ec[:] = 0.0
-        visits = self.gamma if lev + 2 < len(self.levels) else 1
+        below = self.levels[lev + 1]
+        visits = self.gamma if lev + 2 < len(self.levels) and below.n > W_MIN else 1
         for _ in range(visits):
             self._cycle(lev + 1, ec, rc)
         L.prolong_sweep(x, b, ec, self.alpha)
@@ -537,7 +543,7 @@ class Hierarchy:
         ec, rc = self._work[0]
         F.sweep_restrict(z, r, rc, zero=True)
         ec[:] = 0.0
-        visits = self.gamma if len(self.levels) > 1 else 1
+        visits = self.gamma if len(self.levels) > 1 and self.levels[0].n > W_MIN else 1
         for _ in range(visits):
             self._cycle(0, ec, rc)
         return F.prolong_sweep(z, r, ec, self.alpha)
