@@ -150,7 +150,7 @@ def surface_normals(grid: Grid, *, radius: float = 3.0, margin: int | None = Non
     [0.0, 1.0]
     """
     from .precision import solve_robust
-    from .solvers import choose_method, solve
+    from .solvers import direct_affordable, solve
 
     labels = np.asarray(grid.labels)
     obst = labels == OBSTACLE
@@ -186,7 +186,7 @@ def surface_normals(grid: Grid, *, radius: float = 3.0, margin: int | None = Non
     lab[ring & (lab == FREE)] = GOAL
     padded = Grid(lab, periodic=grid.periodic, spacing=grid.spacing)
     n_free = int((lab != OBSTACLE).sum())
-    if choose_method(n_free, nd) == "direct":
+    if direct_affordable(n_free, nd):
         big = solve_robust(padded, wall="open").log_u
     else:
         f = solve(padded, wall="open")
