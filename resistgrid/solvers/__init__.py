@@ -44,10 +44,10 @@ DIRECT_LIMIT = {1: 10**7, 2: 2_500, 3: 400}
 #: exactness matters more than speed (seconds and about a gigabyte at the top).
 DIRECT_AFFORDABLE = {1: 10**7, 2: 120_000, 3: 30_000}
 
-#: Relative residual that ``method="auto"`` drives the multigrid to at least:
-#: the floor of float64, so that the potential keeps its order far from the
-#: goal, where it sits within 1e-10 of the high rail (about 40 % more cycles
-#: than 1e-10; see benchmarks/README.md).
+#: Relative residual that ``method="auto"`` drives the multigrid towards (past
+#: ``tol``, while the residual still falls): the floor of float64, so that the
+#: potential keeps its order far from the goal, where it sits within 1e-10 of
+#: the high rail (about 40 % more cycles than 1e-10; benchmarks/README.md).
 AUTO_FLOOR = 1e-14
 
 
@@ -111,17 +111,17 @@ def solve_network(
     tol = check_tol(tol)
     maxiter = _check_maxiter(maxiter)
     x0 = _check_x0(x0, net.shape)
+    floor = None
     if method == "auto":
         method = choose_method(net.n_unknowns, net.ndim)
-        if method == "multigrid":
-            tol = min(tol, AUTO_FLOOR)
+        floor = AUTO_FLOOR
     if net.n_unknowns == 0:
         return net.lift(np.zeros(0)), method, {"iterations": 0, "history": []}
     if method in RELAXATIONS:
         phi, info = relax(net, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega)
         return phi, method, info
     if method == "multigrid":
-        phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0)
+        phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor)
         return phi, method, info
     A, b = net.reduced_system()
     if method == "direct":
@@ -166,9 +166,10 @@ keyword-only
         matrix-free geometric aggregation multigrid as a CG preconditioner,
         working on the grid's conductances directly (hierarchy kept on the
         network).  ``"auto"``: the fastest (:func:`choose_method`): direct
-        for small systems, otherwise the multigrid converged to at least
-        ``AUTO_FLOOR`` (1e-14), which keeps the order of the far field for
-        about 40 % more cycles than 1e-10.
+        for small systems, otherwise the multigrid converged past ``tol``
+        towards ``AUTO_FLOOR`` (1e-14, or as far as rounding allows), which
+        keeps the order of the far field for about 40 % more cycles than
+        1e-10.
     tol : float, keyword-only
         Relative residual ``||b - A x|| / ||b||`` at which iterative methods
         stop.

@@ -114,13 +114,15 @@ def grid_setup(unknown, g0, g1, g2, p0, p1, p2, d, leak):
 @njit(**_opts)
 def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
     """Gauss-Seidel update of the colour-``c`` cells ((i + j + k) % 2 == c) of
-    rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in exact reverse order.
+    rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in exact reverse order;
+    returns the sum of ``b x`` over the updated cells.
 
     The two ends of a row take every boundary case (periodic wrap); the cells
     between them run a branch-free loop.  Those are two apart, so none reads
     another's update and their loop runs forward in both directions.
     """
     n0, n1, n2 = x.shape
+    dot = 0.0
     for t in range(j_hi - j_lo):
         j = j_hi - 1 - t if rev else j_lo + t
         ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
@@ -164,20 +166,26 @@ def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
                 s += g0[i, j, k] * x[ip, j, k]
             if im >= 0:
                 s += g0[im, j, k] * x[im, j, k]
-            x[i, j, k] = w[i, j, k] * s
+            v = w[i, j, k] * s
+            x[i, j, k] = v
+            dot += b[i, j, k] * v
         if kind == 0:
             for u in range(cnt):
                 k = k_first + 2 * u
-                x[i, j, k] = w[i, j, k] * (
+                v = w[i, j, k] * (
                     b[i, j, k] + g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
                     + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k])
+                x[i, j, k] = v
+                dot += b[i, j, k] * v
         elif kind == 1:
             for u in range(cnt):
                 k = k_first + 2 * u
-                x[i, j, k] = w[i, j, k] * (
+                v = w[i, j, k] * (
                     b[i, j, k] + g2[i, j, k] * x[i, j, k + 1] + g2[i, j, k - 1] * x[i, j, k - 1]
                     + g1[i, j, k] * x[i, jp, k] + g1[i, jm, k] * x[i, jm, k]
                     + g0[i, j, k] * x[ip, j, k] + g0[im, j, k] * x[im, j, k])
+                x[i, j, k] = v
+                dot += b[i, j, k] * v
         else:
             for u in range(cnt):
                 k = k_first + 2 * u
@@ -192,7 +200,9 @@ def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
                     s += g0[i, j, k] * x[ip, j, k]
                 if im >= 0:
                     s += g0[im, j, k] * x[im, j, k]
-                x[i, j, k] = w[i, j, k] * s
+                v = w[i, j, k] * s
+                x[i, j, k] = v
+                dot += b[i, j, k] * v
         if post >= 0:
             k = post
             s = b[i, j, k]
@@ -212,7 +222,10 @@ def _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
                 s += g0[i, j, k] * x[ip, j, k]
             if im >= 0:
                 s += g0[im, j, k] * x[im, j, k]
-            x[i, j, k] = w[i, j, k] * s
+            v = w[i, j, k] * s
+            x[i, j, k] = v
+            dot += b[i, j, k] * v
+    return dot
 
 
 @njit(**_opts)
@@ -437,11 +450,15 @@ def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
 
 
 @njit(**_opts)
-def _prolong_rows(x, agg, ec, alpha, i, j_lo, j_hi):
-    """``x += alpha ec[agg]`` over the rows, where ``agg >= 0`` (branch-free)."""
+def _prolong_rows(x, agg, ec, alpha, i, j_lo, j_hi, colour):
+    """``x += alpha ec[agg]`` over the rows where ``agg >= 0`` (branch-free): every
+    cell (``colour < 0``) or the cells of one colour."""
     n2 = x.shape[2]
+    step = 1 if colour < 0 else 2
     for j in range(j_lo, j_hi):
-        for k in range(n2):
+        k0 = 0 if colour < 0 else (i + j + colour) & 1
+        for u in range((n2 - k0 + step - 1) // step):
+            k = k0 + step * u
             a = agg[i, j, k]
             x[i, j, k] += (alpha * (a >= 0)) * ec[max(a, 0)]
 
@@ -451,20 +468,6 @@ def _zero_rows(x, i, j_lo, j_hi):
     for j in range(j_lo, j_hi):
         for k in range(x.shape[2]):
             x[i, j, k] = 0.0
-
-
-@njit(**_opts)
-def _out_rows(x, b, out, copy, i, j_lo, j_hi):
-    """Returns ``b . x`` over the rows (in float64), and copies them to ``out``."""
-    n2 = x.shape[2]
-    dot = 0.0
-    for j in range(j_lo, j_hi):
-        for k in range(n2):
-            v = x[i, j, k]
-            if copy:
-                out[i, j, k] = v
-            dot += float(b[i, j, k]) * float(v)
-    return dot
 
 
 @njit(inline="always", **_opts)
@@ -521,11 +524,14 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zer
 
 
 @njit(**_opts)
-def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out, copy):
-    """``x += alpha P ec``, then a backward sweep, then (``copy``) ``out = x``, in one pass.
+def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, colour):
+    """``x += alpha P ec``, then a backward sweep, in one pass; returns ``b . x``.
 
-    Returns ``b . x``.  The prolongation runs two planes ahead of the sweep
-    (plane 0 of a periodic axis first), the copy-out right behind it.
+    The prolongation runs two planes ahead of the sweep (plane 0 of a
+    periodic axis first).  With ``colour=0`` (red-black a proper colouring)
+    only the red cells are corrected: the backward sweep overwrites every
+    black cell before any red update reads it.  ``b . x`` is summed as each
+    cell takes its final value.
     """
     n0, n1 = x.shape[0], x.shape[1]
     planes = n0 > 1
@@ -533,24 +539,21 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, out, cop
     wrap = p0 if planes else p1
     for t in range(m - 1, max(m - 3, -1), -1):
         i, jl, jh = _slab(t, planes, n1)
-        _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+        _prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
     if wrap and m > 2:
         i, jl, jh = _slab(0, planes, n1)
-        _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+        _prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
     dot = 0.0
     for s in range(m, -1, -1):
         t = s - 2
         if 0 <= t < m - 2 and not (wrap and t == 0):
             i, jl, jh = _slab(t, planes, n1)
-            _prolong_rows(x, agg, ec, alpha, i, jl, jh)
+            _prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
         for c in range(1, -1, -1):
             t = s - c
             if 0 <= t < m:
                 i, jl, jh = _slab(t, planes, n1)
-                _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
-        if s < m:
-            i, jl, jh = _slab(s, planes, n1)
-            dot += _out_rows(x, b, out, copy, i, jl, jh)
+                dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
     return dot
 
 

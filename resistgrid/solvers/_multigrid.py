@@ -308,12 +308,10 @@ class GridLevel:
         K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg,
                               rc.reshape(-1), self.colour, zero)
 
-    def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
-        """``x += alpha P ec``, a backward sweep, and (``out`` given) ``out = x``;
-        returns ``b . x``."""
+    def prolong_sweep(self, x, b, ec, alpha) -> float:
+        """``x += alpha P ec`` and a backward sweep; returns ``b . x``."""
         return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg,
-                                    ec.reshape(-1), alpha, x if out is None else out,
-                                    out is not None and out is not x)
+                                    ec.reshape(-1), alpha, self.colour)
 
 
 class GraphLevel:
@@ -369,11 +367,10 @@ class GraphLevel:
         K.csr_sweep_restrict(self.indptr, self.indices, self.data, self.w, self.d, x, b,
                              self.agg, rc.reshape(-1))
 
-    def prolong_sweep(self, x, b, ec, alpha, out=None) -> float:
+    def prolong_sweep(self, x, b, ec, alpha) -> float:
+        """``x += alpha P ec`` and a backward sweep; returns ``b . x``."""
         K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg,
                             ec.reshape(-1), alpha)
-        if out is not None and out is not x:
-            out[...] = x
         return float(np.dot(b, x))
 
     def matrix(self) -> sp.csr_matrix:
@@ -401,8 +398,9 @@ class Hierarchy:
     net : Network
         Grids of one to three axes get a matrix-free finest level; more axes
         a graph (CSR) finest level built from the reduced system.
-    alpha : float, keyword-only
-        Over-correction factor of the piecewise-constant coarse correction;
+    alpha, alpha_coarse : float, keyword-only
+        Over-correction factors of the piecewise-constant coarse correction,
+        from the first coarse level to the finest and between coarse levels;
         in (0, 2) the cycle is positive definite.
     gamma : int, keyword-only
         Visits of each coarse level per visit of its parent: 1 for the
@@ -441,7 +439,9 @@ class Hierarchy:
     cycle is a symmetric positive definite preconditioner
     :math:`B \\approx A^{-1}` for conjugate gradients.  The over-correction
     :math:`\\alpha` makes up for piecewise-constant corrections being too
-    stiff (by about 2) for smooth errors.
+    stiff (by about 2) for smooth errors; 1.5 on the finest and 1.8 on the
+    coarse levels minimised the iterations on 2-D and 3-D box problems,
+    Dirichlet and Neumann.
 
     References
     ----------
@@ -457,9 +457,10 @@ class Hierarchy:
     [4096, 921, 251]
     """
 
-    def __init__(self, net: Network, *, alpha: float = 1.5, gamma: int = 2,
-                 coarsest: int = COARSEST):
+    def __init__(self, net: Network, *, alpha: float = 1.5, alpha_coarse: float = 1.8,
+                 gamma: int = 2, coarsest: int = COARSEST):
         self.alpha = float(alpha)
+        self.alpha_coarse = float(alpha_coarse)
         self.gamma = int(gamma)
         self.structured = net.ndim <= 3
         fine = GridLevel.from_network(net) if self.structured else _graph_fine(net)
@@ -518,6 +519,19 @@ class Hierarchy:
         """Nodes per level, finest first (the finest counts every cell)."""
         return [self.fine.n] + [L.n_unknowns for L in self.levels]
 
+    def _visits(self, lev: int) -> int:
+        """Visits of coarse level ``lev`` per visit of its parent: ``gamma``,
+        but once where that would not pay -- the coarsest level, a level of
+        at most ``W_MIN`` cells, or one less than 3 times smaller than its
+        parent (a chain halves: a W-cycle there costs a fine sweep per level)."""
+        if lev == len(self.levels) - 1:
+            return 1
+        below = self.levels[lev]
+        parent = self.fine if lev == 0 else self.levels[lev - 1]
+        if below.n <= W_MIN or 3 * below.n > parent.n:
+            return 1
+        return self.gamma
+
     def _cycle(self, lev: int, x: np.ndarray, b: np.ndarray) -> None:
         """One cycle on graph level ``lev`` for ``A x = b``, from the current ``x``."""
         if lev == len(self.levels) - 1:
@@ -527,11 +541,10 @@ class Hierarchy:
         ec, rc = self._work[lev + 1]
         L.sweep_restrict(x, b, rc)
         ec[:] = 0.0
-        below = self.levels[lev + 1]
-        visits = self.gamma if lev + 2 < len(self.levels) and below.n > W_MIN else 1
+        visits = self._visits(lev + 1)
         for _ in range(visits):
             self._cycle(lev + 1, ec, rc)
-        L.prolong_sweep(x, b, ec, self.alpha)
+        L.prolong_sweep(x, b, ec, self.alpha_coarse)
 
     def precondition(self, r: np.ndarray, z: np.ndarray) -> float:
         """``z = B r`` (one symmetric cycle from zero); returns ``r . z``."""
@@ -543,7 +556,7 @@ class Hierarchy:
         ec, rc = self._work[0]
         F.sweep_restrict(z, r, rc, zero=True)
         ec[:] = 0.0
-        visits = self.gamma if len(self.levels) > 1 and self.levels[0].n > W_MIN else 1
+        visits = self._visits(0)
         for _ in range(visits):
             self._cycle(0, ec, rc)
         return F.prolong_sweep(z, r, ec, self.alpha)
@@ -593,6 +606,7 @@ def solve_multigrid(
     tol: float,
     maxiter: int | None,
     x0: np.ndarray | None = None,
+    floor: float | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Multigrid-preconditioned conjugate gradients for the reduced system.
 
@@ -606,6 +620,10 @@ def solve_multigrid(
         Iteration cap (default 200); a :class:`ConvergenceWarning` if reached.
     x0 : ndarray, optional, keyword-only
         Full-grid start (values at the unknowns are used).
+    floor : float, optional, keyword-only
+        Keep iterating past ``tol`` towards this smaller relative residual
+        while it still falls (by half over three iterations); stop without
+        a warning where rounding stops it first.
 
     Returns
     -------
@@ -631,6 +649,7 @@ def solve_multigrid(
     bphi_norm = float(np.linalg.norm(b + shift * leak))
     norm = bphi_norm if bphi_norm > 0 else 1.0
     target = tol * norm
+    goal = min(tol, floor) * norm if floor is not None else target
     if maxiter is None:
         maxiter = 200
     r = np.empty_like(b)
@@ -643,8 +662,12 @@ def solve_multigrid(
     history = [rn / norm]
     yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
     it = 0
+
+    def stalled():  # past tol, and the last three iterations did not halve it
+        return rn <= target and len(history) > 3 and rn > 0.5 * history[-4] * norm
+
     for _restart in range(4):
-        if rn <= target or it >= maxiter:
+        if rn <= goal or it >= maxiter or stalled():
             break
         rz = h.precondition(r, z)
         p[...] = z
@@ -655,7 +678,7 @@ def solve_multigrid(
             rn = float(np.sqrt(K.update_xr(yf, rf, pf, qf, rz / pq)))
             it += 1
             history.append(rn / norm)
-            if rn <= target:
+            if rn <= goal or stalled():
                 break
             rz_new = h.precondition(r, z)
             K.update_p(pf, zf, rz_new / rz)
