@@ -31,16 +31,16 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "aggregate_graph",
+    "aggregate_sum",
     "block_aggregate",
     "block_sum",
-    "aggregate_graph",
     "csr_apply",
     "csr_prolong_sweep",
     "csr_sweep",
     "csr_sweep_restrict",
-    "grid_apply",
-    "aggregate_sum",
     "edges_to_csr",
+    "grid_apply",
     "grid_prolong_sweep",
     "grid_setup",
     "grid_sweep_restrict",
