@@ -393,10 +393,7 @@ rg.spice.write_netlist(rg.Grid(labels), sys.argv[1])
 
 @pytest.mark.slow
 def test_sigkill_during_the_netlist_writer_keeps_the_old_netlist(tmp_path):
-    import resistgrid as rg
 
-    if not hasattr(rg.spice, "write_netlist"):
-        pytest.skip("no SPICE writer in this build")
     target = tmp_path / "grid.cir"
     old = b"* old netlist\nR1 a 0 1\nV1 a 0 1\n.op\n.end\n"
     target.write_bytes(old)

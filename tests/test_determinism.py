@@ -67,8 +67,6 @@ def test_npy_files_are_byte_identical(tmp_path):
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
 @pytest.mark.parametrize("ndim", [1, 2, 3])
 def test_netlists_are_byte_identical(tmp_path, bc, ndim):
-    if not hasattr(rg.spice, "write_netlist"):
-        pytest.skip("no SPICE writer in this build")
     g = _grid(ndim).replace(periodic=(True,) + (False,) * (ndim - 1))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", rg.FlatFieldWarning)

@@ -144,8 +144,6 @@ _CLI_CHECKPOINTS = ("import sys; import resistgrid.study as s; "
 def test_ctrl_c_stops_a_sweep_and_the_same_command_resumes_it(tmp_path):
     import resistgrid as rg
 
-    if not hasattr(rg, "study") or not hasattr(rg.study, "monte_carlo"):
-        pytest.skip("no Monte Carlo sweeps in this build")
     np.save(tmp_path / "u.npy", rg.gallery.u_trap(32).labels)
     trials = 40
     sweep = ["study", "sweep", "u.npy", "--trials", str(trials), "--starts", "10",

@@ -284,8 +284,6 @@ def test_round_trip_property(tmp_path_factory, labels, goal, bc, wall, periodic)
 
 # -- golden example netlists ---------------------------------------------------------
 def test_examples_are_byte_identical(tmp_path):
-    if not NETLISTS.is_dir():
-        pytest.skip("netlists/ not present (installed package)")
     paths = write_examples(tmp_path)
     assert sorted(p.name for p in paths) == sorted(p.name for p in NETLISTS.glob("*.cir"))
     for p in paths:
