@@ -10,7 +10,7 @@ Prints two tables:
 1. writing the netlist of an n x n room (about 2 n^2 resistors), with uniform
    resistors and with every resistor different (a +-5 % tolerance grid, where
    each value is formatted on its own); the target is >= 1e6 resistors/s at
-   1024^2 with uniform resistors;
+   1024^2 for both
 2. for U-trap grids of each size, the same netlist run through ngspice
    (``ngspice -b -r``, wall time of the process: parse + solve + rawfile),
    read back by resistgrid's own netlist reader and solved by nodal analysis,

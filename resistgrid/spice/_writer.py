@@ -3,8 +3,11 @@
 The netlist is read straight off the network's one representation (per-axis
 pair conductances, wall conductances, fixed node voltages): one resistor per
 conducting edge, one voltage source per rail, ``.op``.  Lines are built
-with vectorised numpy string operations over chunks of edges, so a 1024^2
-grid (about two million resistors) is written in a second or two.
+with vectorised numpy string operations over chunks of edges, and the
+resistances by a compiled shortest-round-trip formatter (the text ``repr``
+writes), so a 1024^2 grid (about two million resistors) is written in well
+under a second with uniform resistors and in about a second and a quarter
+with every resistor different.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from .._validation import check_choice
 from ..exceptions import GridError
 from ..grid import LABEL_NAMES, Grid
 from ..network import BCS, WALLS, Network, build_network, pair_indices
+from ._format import format_floats
 
 __all__ = [
     "GROUND",
@@ -245,7 +249,8 @@ def _network_of(grid_or_network, bc, wall, high, low, conductances) -> tuple[Net
 
 
 def _fmt(x: float) -> str:
-    """A float at full (round-trip) precision, as Python writes it."""
+    """A float at full (round-trip) precision, as Python writes it (the
+    resistor blocks use :func:`format_floats`, which writes the same text)."""
     return repr(float(x))
 
 
@@ -298,8 +303,11 @@ def _resistor_blocks(net: Network, rails: _Rails):
         for s in range(0, cells.size, _CHUNK):
             sl = slice(s, s + _CHUNK)
             c = cells[sl]
-            uniq, inv = np.unique(1.0 / g[sl], return_inverse=True)
-            vals = np.array([_fmt(v).encode("ascii") for v in uniq.tolist()])[inv]
+            r = 1.0 / g[sl]
+            if r.size and r.min() == r.max():  # a uniform block: one value
+                vals = np.full(r.size, _fmt(r[0]).encode("ascii"))
+            else:
+                vals = _tight(format_floats(r))
             b = other if isinstance(other, bytes) else names[other[sl]]
             text = _join_lines([prefix, suffix[c], b" ", names[c], b" ", b, b" ", vals, b"\n"],
                                c.size)
