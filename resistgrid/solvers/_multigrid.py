@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from ..exceptions import ConvergenceWarning
 from ..network import Network, _axis_slice
 from . import _kernels as K
+from ._direct import factorize
 
 __all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid"]
 
@@ -499,10 +500,7 @@ class Hierarchy:
             inv = 0.5 * (inv + inv.T)
             solve = inv.__matmul__
         else:
-            import scipy.sparse.linalg as spla
-
-            solve = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                              options={"SymmetricMode": True}).solve
+            solve = factorize(A, 2).solve
         if isinstance(L, GridLevel):
             mask = L.unknown
 
