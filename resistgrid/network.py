@@ -23,6 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from ._gridgraph import grid3, grid_anchors, grid_components
 from ._validation import check_choice, check_memory
 from .exceptions import FlatFieldWarning, GridError
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
@@ -177,13 +178,25 @@ class Network:
             for me, other in ((lo, hi), (hi, lo)):
                 m = (ga > 0) & ~fixed[me] & fixed[other]
                 add(me[m], ga[m], vf[other[m]])
-            if self.g_wall[a] is not None:
-                for high_face, gw in zip((False, True), self.g_wall[a]):
-                    cells = self._face_cells(a, high_face)
-                    w = gw.ravel()
-                    m = (w > 0) & ~fixed[cells]
-                    add(cells[m], w[m], np.full(int(m.sum()), self.v_wall))
+        self._add_wall_anchors(gsum, inj, vmin, vmax)
         return gsum, inj, vmin, vmax
+
+    def _add_wall_anchors(self, gsum, inj, vmin, vmax) -> None:
+        """Add the wall rail to the anchors of the non-fixed face cells."""
+        fixed = self.fixed.ravel()
+        for a in range(self.ndim):
+            if self.g_wall[a] is None:
+                continue
+            for high_face, gw in zip((False, True), self.g_wall[a]):
+                cells = self._face_cells(a, high_face)
+                w = gw.ravel()
+                m = (w > 0) & ~fixed[cells]
+                cells, w = cells[m], w[m]
+                # a face cell appears once per face: plain fancy indexing adds
+                gsum[cells] += w
+                inj[cells] += w * self.v_wall
+                vmin[cells] = np.minimum(vmin[cells], self.v_wall)
+                vmax[cells] = np.maximum(vmax[cells], self.v_wall)
 
     def _face_cells(self, axis: int, high_face: bool) -> np.ndarray:
         idx = np.arange(self.size, dtype=np.int64).reshape(self.shape)
@@ -192,11 +205,26 @@ class Network:
 
     @cached_property
     def _components(self):
-        i, j, _ = self._free_edges()
+        """Conducting components of the non-fixed cells and every cell's anchors.
+
+        Grids of up to three axes use the compiled union-find and anchor
+        kernels of :mod:`resistgrid._gridgraph` (one pass each over the
+        pairs); more axes a sparse graph and ``csgraph.connected_components``.
+        """
         n = self.size
-        adj = sp.coo_matrix((np.ones(i.size, dtype=np.int8), (i, j)), shape=(n, n))
-        ncomp, comp = connected_components(adj, directed=False)
-        gsum, inj, vmin, vmax = self._anchors()
+        if self.ndim <= 3:
+            shape3, per, gs = grid3(self.shape, self.periodic, self.g)
+            fixed3 = np.ascontiguousarray(self.fixed).reshape(shape3)
+            vf3 = np.ascontiguousarray(self.v_fixed, dtype=np.float64).reshape(shape3)
+            ncomp, comp = grid_components(fixed3, *gs, *per)
+            gsum, inj, vmin, vmax = (np.empty(n) for _ in range(4))
+            grid_anchors(fixed3, vf3, *gs, *per, gsum, inj, vmin, vmax)
+            self._add_wall_anchors(gsum, inj, vmin, vmax)
+        else:
+            i, j, _ = self._free_edges()
+            adj = sp.coo_matrix((np.ones(i.size, dtype=np.int8), (i, j)), shape=(n, n))
+            ncomp, comp = connected_components(adj, directed=False)
+            gsum, inj, vmin, vmax = self._anchors()
         anchored = np.bincount(comp, weights=gsum, minlength=ncomp) > 0
         return ncomp, comp, anchored, gsum, inj, vmin, vmax
 

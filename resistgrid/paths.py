@@ -34,6 +34,7 @@ from numba import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ._gridgraph import grid3, grid_anchors, grid_components
 from ._validation import check_choice
 from .exceptions import GridError
 from .grid import FREE, GOAL, OBSTACLE, SOURCE
@@ -224,6 +225,18 @@ def goal_connected(network: Network) -> np.ndarray:
     free = (labels == FREE).ravel()
     goal = (labels == GOAL).ravel()
     n = labels.size
+    if network.ndim <= 3:
+        # compiled: components of the free cells, and which of them touch a
+        # goal (a conducting pair to a non-free cell marked 1)
+        shape3, per, gs = grid3(network.shape, network.periodic, network.g)
+        blocked = (~free).reshape(shape3)
+        ncomp, comp = grid_components(blocked, *gs, *per)
+        out = [np.empty(n) for _ in range(4)]
+        grid_anchors(blocked, goal.astype(np.float64).reshape(shape3), *gs, *per, *out)
+        touches = out[3] == 1.0
+        good = np.zeros(ncomp, dtype=bool)
+        good[comp[touches]] = True
+        return (good[comp] & free).reshape(network.shape)
     ii, jj = [], []
     touches = np.zeros(n, dtype=bool)
     for a in range(network.ndim):

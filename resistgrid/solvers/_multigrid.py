@@ -20,6 +20,7 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
+from .._gridgraph import grid3
 from ..exceptions import ConvergenceWarning
 from ..network import Network, _axis_slice
 from . import _kernels as K
@@ -105,10 +106,6 @@ def _red_first(coords: np.ndarray) -> np.ndarray:
     return perm
 
 
-def _view3(shape: tuple[int, ...]) -> tuple[int, ...]:
-    return (1,) * (3 - len(shape)) + tuple(shape)
-
-
 def _block_sum(arr: np.ndarray, axes) -> np.ndarray:
     """Sums over pairs of neighbouring entries (2-blocks) along ``axes`` (3-D)."""
     axes = set(axes)
@@ -141,22 +138,7 @@ class GridLevel:
 
     @classmethod
     def from_network(cls, net: Network) -> GridLevel:
-        nd = net.ndim
-        shape3 = _view3(net.shape)
-        per = (False,) * (3 - nd) + tuple(bool(p) for p in net.periodic)
-        per = tuple(p and n > 1 for p, n in zip(per, shape3))
-        gs = []
-        for a3 in range(3):
-            a = a3 - (3 - nd)
-            if a < 0 or shape3[a3] == 1:
-                ps = list(shape3)
-                ps[a3] = 0
-                gs.append(np.zeros(ps))
-            else:
-                ga = np.ascontiguousarray(net.g[a], dtype=np.float64)
-                if not ga.flags.writeable:  # one compiled variant: writeable arrays
-                    ga = ga.copy()
-                gs.append(ga.reshape(shape3[:a3] + (ga.shape[a],) + shape3[a3 + 1:]))
+        shape3, per, gs = grid3(net.shape, net.periodic, net.g)
         unknown = np.ascontiguousarray(net.unknown).reshape(shape3)
         d = np.empty(shape3)
         leak = np.empty(shape3)
