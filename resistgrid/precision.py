@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._extsolve import extended_lu_solve
 from ._validation import check_choice
 from .exceptions import GridError
 from .field import Field
@@ -25,7 +26,10 @@ from .network import BCS, WALLS, Network, build_network, pair_indices
 from .paths import goal_connected
 from .solvers._direct import factorize
 
-__all__ = ["DEFAULT_THRESHOLD", "RobustField", "level_scheme", "solve_robust"]
+__all__ = ["DEFAULT_THRESHOLD", "SCHEMES", "RobustField", "level_scheme", "solve_robust"]
+
+#: The ways :func:`solve_robust` reaches below float64's range.
+SCHEMES = ("extended", "levels")
 
 #: Acceptance threshold of the level scheme: each level reaches about 280
 #: decades deeper, 28 decades above float64's underflow.
@@ -46,7 +50,8 @@ class RobustField(Field):
         :math:`V_{high} - (V_{high} - V_{low})\\,u`, rounded to float64 as
         usual (so it is flat far from the goal; use ``log_u``).
     levels : int
-        Number of solves the level scheme needed.
+        Number of solves: 1 with the extended scheme, one per level with
+        the level scheme.
     level_sizes : list of int
         Unknowns of each level's solve.
     threshold : float
@@ -203,6 +208,7 @@ def solve_robust(
     low: float = 0.0,
     threshold: float = DEFAULT_THRESHOLD,
     network: Network | None = None,
+    scheme: str = "extended",
 ) -> RobustField:
     """Solve for :math:`\\ln u`, keeping every digit however small ``u`` gets.
 
@@ -215,12 +221,16 @@ def solve_robust(
     high, low : float, keyword-only
         Rails; ``u = (high - phi) / (high - low)``.
     threshold : float, keyword-only
-        Acceptance threshold of the level scheme (see Notes), in
-        ``[1e-290, 1e-3]``.  The result does not depend on it beyond rounding;
-        smaller values need fewer levels.
+        Acceptance threshold of the level scheme (``scheme="levels"``, see
+        Notes), in ``[1e-290, 1e-3]``.  The result does not depend on it
+        beyond rounding; smaller values need fewer levels.
     network : Network, optional, keyword-only
         A network already built from ``grid`` with these options (its LU
-        factorisation, if cached, is reused for the first level).
+        factorisation, if cached, is reused).
+    scheme : {"extended", "levels"}, keyword-only
+        ``"extended"`` (default): one factorisation and substitutions in an
+        extended exponent range.  ``"levels"``: the level scheme, one
+        factorisation per level (an independent route to the same numbers).
 
     Returns
     -------
@@ -239,7 +249,14 @@ def solve_robust(
     network with the goals at 1 V and obstacles, sources and wall at 0 V.
     :math:`A` is an M-matrix and :math:`b \\ge 0`, so a direct solve adds
     only non-negative terms and gives every entry of :math:`u` to a small
-    *relative* error, until it underflows.  Level 1 solves the whole system
+    *relative* error, until it underflows.  The factors of an M-matrix
+    factored without pivoting have non-positive off-diagonal entries, so
+    both substitutions add non-negative terms only; ``scheme="extended"``
+    runs them with every value held as :math:`a\\,2^f` (a double and an
+    integer exponent), where nothing underflows, and reads :math:`\\ln u`
+    off at the end: one factorisation, any depth.
+
+    ``scheme="levels"`` stays inside float64.  Level 1 solves the whole system
     and accepts the goal-connected cells with :math:`u > \\tau` (the
     threshold).  The rejected cells :math:`R` are the unknowns of level 2:
     their boundary data are the accepted neighbours,
@@ -258,7 +275,9 @@ def solve_robust(
     >>> g = rg.gallery.corridor(1200)           # u ~ 0.268**n along it (2 - sqrt 3)
     >>> f = rg.solve_robust(g)
     >>> f.levels, bool(np.isfinite(f.log_u[1, 1:1201]).all())
-    (3, True)
+    (1, True)
+    >>> rg.solve_robust(g, scheme="levels").levels     # three float64 levels
+    3
     >>> round(float(f.log10_u[1, 1200]), 1)
     -685.8
     >>> float(f.phi[1, 1200])                   # the plain potential is flat there
@@ -266,6 +285,7 @@ def solve_robust(
     """
     check_choice("bc", bc, BCS)
     check_choice("wall", wall, WALLS)
+    check_choice("scheme", scheme, SCHEMES)
     tau = _check_threshold(threshold)
     t0 = time.perf_counter()
     net = network if network is not None else build_network(grid, bc=bc, wall=wall, high=high,
@@ -286,8 +306,12 @@ def solve_robust(
         if lu is None:
             lu = factorize(A, net.ndim)
             net._cache["lu"] = lu
-        x = lu.solve(bu)
-        Lr, sizes = level_scheme(A, x, conn, tau, ndim=net.ndim)
+        if scheme == "levels":
+            Lr, sizes = level_scheme(A, lu.solve(bu), conn, tau, ndim=net.ndim)
+        else:
+            Lr = extended_lu_solve(lu, bu)
+            Lr[~conn] = -np.inf
+            sizes = [nu]
         log_u[unk] = Lr
     log_u = log_u.reshape(net.shape)
     with np.errstate(under="ignore"):

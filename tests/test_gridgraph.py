@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 import resistgrid as rg
-from resistgrid._gridgraph import grid3, grid_anchors, grid_components
+from resistgrid._gridgraph import grid3, grid_components
 from resistgrid.network import pair_indices
 from resistgrid.paths import goal_connected
 
@@ -84,12 +84,13 @@ def test_kernels_match_sparse_reference(args, cut):
     assert _same_partition(k_comp, comp)
     # the network's own anchors (compiled kernels + wall) against the bincount path
     gsum, inj, vmin, vmax = net._anchors()
-    _, _, anchored, k_gsum, k_inj, k_vmin, k_vmax = net._components
+    _, net_comp, anchored, k_gsum, k_inj, k_vmin, k_vmax = net._components
     np.testing.assert_allclose(k_gsum, gsum, rtol=1e-13, atol=0)
     np.testing.assert_allclose(k_inj, inj, rtol=1e-13, atol=1e-300)
     np.testing.assert_array_equal(k_vmin, vmin)
     np.testing.assert_array_equal(k_vmax, vmax)
     ref_anchored = np.bincount(comp, weights=gsum, minlength=ncomp) > 0
+    np.testing.assert_array_equal(anchored[net_comp], ref_anchored[comp])
     np.testing.assert_array_equal(~ref_anchored[comp] & ~net.fixed.ravel(), net.floating.ravel())
     np.testing.assert_array_equal(goal_connected(net), _reference_goal_connected(net))
 

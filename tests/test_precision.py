@@ -34,7 +34,10 @@ def test_one_cell_corridor_matches_the_analytic_decay(length):
     np.testing.assert_allclose(f.log_u[1, 1:length + 1], exact, rtol=1e-12, atol=1e-12)
     assert f.relative_residual < 1e-12
     if length > 600:
-        assert f.levels > 1 and np.isfinite(f.log_u[1, length])
+        assert np.isfinite(f.log_u[1, length])
+        lv = rg.solve_robust(g, scheme="levels")
+        assert lv.levels > 1
+        np.testing.assert_allclose(lv.log_u[1, 1:length + 1], exact, rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("width, ratio", [(3, 0.473), (5, 0.599)])
@@ -51,7 +54,7 @@ def test_three_dimensional_corridor():
     lab[1, 1, 1:-1] = rg.FREE
     lab[1, 1, 1] = rg.GOAL
     f = rg.solve_robust(rg.Grid(lab))
-    assert f.levels > 1
+    assert rg.solve_robust(rg.Grid(lab), scheme="levels").levels > 1
     np.testing.assert_allclose(np.exp(np.diff(f.log_u[1, 1, 10:600])), 3 - np.sqrt(8),
                                rtol=1e-9)
 
@@ -68,12 +71,38 @@ def test_agrees_with_a_float64_solve_where_u_is_representable():
 
 def test_threshold_does_not_change_the_result():
     g = rg.gallery.maze(30, seed=2)
-    a = rg.solve_robust(g, threshold=1e-200)
-    b = rg.solve_robust(g, threshold=1e-60)
+    a = rg.solve_robust(g, threshold=1e-200, scheme="levels")
+    b = rg.solve_robust(g, threshold=1e-60, scheme="levels")
     assert b.levels > a.levels
     fin = np.isfinite(a.log_u)
     np.testing.assert_array_equal(fin, np.isfinite(b.log_u))
     np.testing.assert_allclose(a.log_u[fin], b.log_u[fin], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("grid", [
+    rg.gallery.maze(30, seed=2),
+    rg.gallery.maze(24, seed=5).replace(periodic=(True, False)),
+    rg.gallery.boxes((40, 50)),
+    rg.gallery.u_trap(33),
+])
+@pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
+def test_extended_scheme_matches_the_level_scheme(grid, bc):
+    # two independent routes below float64's range: one factorisation with
+    # extended-exponent substitutions, and a float64 factorisation per level
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        ext = rg.solve_robust(grid, bc=bc)
+        lev = rg.solve_robust(grid, bc=bc, scheme="levels")
+    assert ext.levels == 1
+    fin = np.isfinite(lev.log_u)
+    np.testing.assert_array_equal(np.isfinite(ext.log_u), fin)
+    np.testing.assert_allclose(ext.log_u[fin], lev.log_u[fin], rtol=1e-12, atol=1e-10)
+    assert ext.relative_residual < 1e-12
+
+
+def test_bad_scheme():
+    with pytest.raises(rg.GridError, match="scheme"):
+        rg.solve_robust(rg.gallery.corridor(5), scheme="fast")
 
 
 def test_phi_view_and_cells_without_a_path():
