@@ -19,20 +19,43 @@ __all__ = ["extended_lu_solve"]
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
 
+#: Exponents are kept in steps of ``_STEP`` bits: a double holds any value of
+#: its block (``a`` in ``[0.5, 2**_STEP)`` after normalising), so adding terms
+#: of one block is a plain addition and a neighbouring block one product.
+_STEP = 512
+_DOWN = 2.0 ** -_STEP
+
+
 @njit(inline="always", **_opts)
 def _add(a, f, i, t, te):
-    """``(a[i], f[i]) += t * 2**te`` for ``t >= 0``."""
+    """``(a[i], f[i]) += t * 2**te`` for ``t >= 0`` (exponents multiples of _STEP)."""
     if t == 0.0:
         return
-    ai = a[i]
-    if ai == 0.0:
+    fi = f[i]
+    if te == fi:
+        a[i] += t
+    elif a[i] == 0.0:
         a[i] = t
         f[i] = te
-    elif te > f[i]:
-        a[i] = math.ldexp(ai, f[i] - te) + t
+    elif te > fi:  # the sum moves up a block; two or more blocks down is below rounding
+        a[i] = (a[i] * _DOWN if te - fi == _STEP else 0.0) + t
         f[i] = te
-    else:
-        a[i] = ai + math.ldexp(t, te - f[i])
+    elif fi - te == _STEP:
+        a[i] += t * _DOWN
+
+
+@njit(inline="always", **_opts)
+def _normalise(a, f, j, v):
+    """Store ``v * 2**f[j]`` as ``a[j] * 2**f[j]``, ``a[j]`` in ``[0.5, 2**_STEP)``."""
+    if v == 0.0:
+        a[j] = 0.0
+        return 0.0
+    m, ex = math.frexp(v)
+    blk = (ex // _STEP) * _STEP
+    m = math.ldexp(m, ex - blk)
+    a[j] = m
+    f[j] += blk
+    return m
 
 
 @njit(**_opts)
@@ -40,15 +63,14 @@ def _lower(indptr, indices, data, a, f):
     """Forward substitution with a unit lower factor in CSC, in place."""
     n = a.size
     for j in range(n):
-        m, ex = math.frexp(a[j])
-        a[j] = m
-        f[j] += ex
+        m = _normalise(a, f, j, a[j])
         if m == 0.0:
             continue
+        fj = f[j]
         for p in range(indptr[j], indptr[j + 1]):
             i = indices[p]
             if i > j:
-                _add(a, f, i, -data[p] * m, f[j])
+                _add(a, f, i, -data[p] * m, fj)
 
 
 @njit(**_opts)
@@ -60,18 +82,49 @@ def _upper(indptr, indices, data, a, f):
         for p in range(indptr[j], indptr[j + 1]):
             if indices[p] == j:
                 diag = data[p]
-        m, ex = math.frexp(a[j] / diag)
-        a[j] = m
-        f[j] += ex
+        m = _normalise(a, f, j, a[j] / diag)
         if m == 0.0:
             continue
+        fj = f[j]
         for p in range(indptr[j], indptr[j + 1]):
             i = indices[p]
             if i < j:
-                _add(a, f, i, -data[p] * m, f[j])
+                _add(a, f, i, -data[p] * m, fj)
 
 
-def extended_lu_solve(lu, b: np.ndarray) -> np.ndarray:
+@njit(**_opts)
+def _upper_rows(indptr, indices, data, diag, a, f):
+    """Back substitution with ``U = diag(u) L^T`` (the factor of a symmetric
+    matrix factored symmetrically), row by row from the columns of ``L``:
+    :math:`x_i = z_i / u_i - \\sum_{j > i} L_{ji} x_j`, gathering the
+    terms in a local accumulator."""
+    n = a.size
+    for i in range(n - 1, -1, -1):
+        s = a[i] / diag[i]
+        fs = f[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if j <= i:
+                continue
+            t = -data[p] * a[j]
+            if t == 0.0:
+                continue
+            te = f[j]
+            if te == fs:
+                s += t
+            elif s == 0.0:
+                s = t
+                fs = te
+            elif te > fs:
+                s = (s * _DOWN if te - fs == _STEP else 0.0) + t
+                fs = te
+            elif fs - te == _STEP:
+                s += t * _DOWN
+        f[i] = fs
+        _normalise(a, f, i, s)
+
+
+def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray:
     """``ln x`` for ``A x = b`` from SuperLU factors of an M-matrix ``A``, ``b >= 0``.
 
     Parameters
@@ -81,6 +134,9 @@ def extended_lu_solve(lu, b: np.ndarray) -> np.ndarray:
         off-diagonal entries (an M-matrix factored without pivoting).
     b : ndarray
         Non-negative right-hand side.
+    symmetric : bool, keyword-only
+        Whether ``A`` is symmetric (then, with equal row and column
+        permutations, the back substitution reads ``L`` only).
 
     Returns
     -------
@@ -93,21 +149,26 @@ def extended_lu_solve(lu, b: np.ndarray) -> np.ndarray:
     With :math:`c = P_r b`, :math:`y = U^{-1} L^{-1} c` and
     :math:`x = P_c y`.  Column-oriented substitutions scatter
     :math:`-L_{ij} z_j \\ge 0` and :math:`-U_{ij} y_j \\ge 0` into
-    accumulators ``a * 2**f`` whose exponent follows the largest term, so a
-    term smaller than :math:`2^{-1074}` of the running sum is the only thing
-    ever dropped.
+    accumulators ``a * 2**f`` whose exponent ``f`` moves in blocks of 512
+    bits and follows the largest term; only a term below :math:`2^{-512}`
+    of the running sum (far under its rounding) is ever dropped.
     """
     b = np.asarray(b, dtype=np.float64)
     n = b.size
-    L = lu.L.tocsc()
-    U = lu.U.tocsc()
     a = np.empty(n)
     a[lu.perm_r] = b
     f = np.zeros(n, dtype=np.int64)
-    _lower(L.indptr.astype(np.int64), L.indices.astype(np.int64), L.data, a, f)
-    del L
-    _upper(U.indptr.astype(np.int64), U.indices.astype(np.int64), U.data, a, f)
+    L = lu.L.tocsc()
+    _lower(L.indptr, L.indices, L.data, a, f)
+    U = lu.U.tocsc()
+    if symmetric and np.array_equal(lu.perm_r, lu.perm_c):
+        # a symmetric matrix factored symmetrically: U = diag(U) L^T, and the
+        # rows of U are the columns of L (gathers instead of scatters)
+        _upper_rows(L.indptr, L.indices, L.data, U.diagonal(), a, f)
+    else:
+        _upper(U.indptr, U.indices, U.data, a, f)
     out = np.full(n, -np.inf)
     pos = a > 0
-    out[pos] = np.log(a[pos]) + f[pos] * math.log(2.0)
+    m, ex = np.frexp(a[pos])  # ln of a mantissa in [0.5, 1): no cancellation against f
+    out[pos] = np.log(m) + (f[pos] + ex) * math.log(2.0)
     return out[lu.perm_c]

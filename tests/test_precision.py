@@ -196,3 +196,25 @@ def test_every_cell_of_a_161_maze_with_one_cell_corridors_is_valid():
     vr = valid_cells(r)
     assert vr.size == goal_connected(r.network).sum() == 12798 and vr.all()
     assert valid_cells(f).mean() < 0.05 and valid_cells(u).mean() < 0.2
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_extended_solve_on_a_leaky_chain_far_below_underflow(symmetric):
+    # u_j = r^j with r = 2 - sqrt 3 exactly in the infinite chain: e^(-1.317 j),
+    # 10^-1700 at the end, with both back substitutions
+    import scipy.sparse as sp
+
+    from resistgrid._extsolve import extended_lu_solve
+    from resistgrid.solvers._direct import factorize
+
+    n = 3000
+    A = sp.diags([-np.ones(n - 1), np.full(n, 4.0), -np.ones(n - 1)], [-1, 0, 1]).tocsr()
+    b = np.zeros(n)
+    b[0] = 1.0
+    L = extended_lu_solve(factorize(A, 1), b, symmetric=symmetric)
+    assert np.isfinite(L).all() and L[-1] < -3900
+    np.testing.assert_allclose(np.diff(L[10:2900]), np.log(2 - np.sqrt(3)), rtol=1e-10)
+    # where float64 still holds u, the same numbers as the plain solve
+    x = sp.linalg.spsolve(A.tocsc(), b)
+    ok = x > 1e-300
+    np.testing.assert_allclose(np.exp(L[ok]), x[ok], rtol=1e-12)
