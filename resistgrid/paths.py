@@ -1574,7 +1574,7 @@ class Planner:
             keep[terms] = False
             conn = goal_connected(net).ravel()[base.free]
             Lr, sizes = level_scheme(base.A[keep][:, keep], x[keep], conn[keep],
-                                     DEFAULT_THRESHOLD, ndim=grid_q.ndim)
+                                     DEFAULT_THRESHOLD, ndim=grid_q.ndim, extended=True)
             log_u = np.full(grid_q.size, -np.inf)
             log_u[lab == GOAL] = 0.0
             cells = np.flatnonzero(base.free)[keep]

@@ -143,7 +143,7 @@ def _check_threshold(threshold) -> float:
 
 
 
-def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2):
+def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended: bool = False):
     """Continue a first solve ``x`` of ``A u = b`` into ``ln u`` at every
     candidate, solving again where ``x`` fell below ``threshold``.
 
@@ -159,6 +159,10 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2):
     threshold : float
     ndim : int, keyword-only
         Grid dimension (for the memory estimate of the factorisations).
+    extended : bool, keyword-only
+        Solve everything left after the first level at once, with
+        extended-exponent substitutions (one more factorisation in all),
+        instead of level by level in float64.
 
     Returns
     -------
@@ -188,7 +192,12 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2):
                             f"{rest.size} goal-connected cells")
         rhs /= s
         offset += np.log(s)
-        y = factorize(rows[:, rest], ndim).solve(rhs)
+        lu = factorize(rows[:, rest], ndim)
+        if extended:
+            Lr[rest] = extended_lu_solve(lu, rhs) + offset
+            sizes.append(int(rest.size))
+            break
+        y = lu.solve(rhs)
         sizes.append(int(rest.size))
         ok = y > threshold
         if not ok.any():  # pragma: no cover - impossible for M-matrices

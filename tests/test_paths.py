@@ -498,3 +498,18 @@ def test_planner_with_a_goal_region_of_many_cells_matches_a_fresh_solve():
     np.testing.assert_allclose(f.log_u[fin], ref.log_u[fin], rtol=1e-12, atol=1e-13)
     p = rg.paths.Planner(room).plan((28, 15), region)
     assert p.status == "reached" and p.goal[0] == 2
+
+
+def test_planner_robust_query_below_underflow_matches_solve_robust():
+    # deep enough that the first (float64) level leaves cells behind: the rest
+    # is solved at once with extended-exponent substitutions
+    m = rg.gallery.maze(30, seed=2)
+    goals = [tuple(int(v) for v in np.argwhere(m.labels == rg.GOAL)[0])]
+    m = m.replace(labels=np.where(m.labels == rg.GOAL, rg.FREE, m.labels).astype(np.int8))
+    got = rg.paths.Planner(m).field(goals)
+    assert len(got.level_sizes) == 2
+    ref = rg.solve_robust(m.with_goals(goals))
+    fin = np.isfinite(ref.log_u)
+    assert ref.log10_u[fin].min() < -400
+    np.testing.assert_array_equal(np.isfinite(got.log_u), fin)
+    np.testing.assert_allclose(got.log_u[fin], ref.log_u[fin], rtol=1e-12, atol=1e-10)
