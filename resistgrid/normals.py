@@ -146,7 +146,7 @@ def surface_normals(grid: Grid, *, radius: float = 3.0, margin: int | None = Non
     >>> disc = (yy - 10) ** 2 + (xx - 10) ** 2 <= 36
     >>> sn = rg.surface_normals(rg.Grid(disc.astype(int)))
     >>> i = [tuple(c) for c in sn.cells.tolist()].index((10, 16))   # rightmost cell
-    >>> np.round(sn.normals[i], 6).tolist()
+    >>> (np.round(sn.normals[i], 6) + 0.0).tolist()                    # + 0.0: no -0.0
     [0.0, 1.0]
     """
     from .precision import solve_robust
