@@ -7,7 +7,8 @@ is lost.  The complementary form :math:`u = (V_{high} - \\phi)/(V_{high} -
 V_{low})` -- the probability that a random walk from the cell reaches a goal
 before an obstacle -- keeps its relative precision much longer but underflows
 below 1e-308.  :func:`solve_robust` computes :math:`\\ln u` without either
-loss, level by level, and returns a :class:`RobustField`.
+loss -- one factorisation and substitutions in an extended exponent range,
+or level by level in float64 -- and returns a :class:`RobustField`.
 """
 
 from __future__ import annotations
