@@ -237,6 +237,16 @@ def goal_connected(network: Network) -> np.ndarray:
         good = np.zeros(ncomp, dtype=bool)
         good[comp[touches]] = True
         return (good[comp] & free).reshape(network.shape)
+    return _goal_connected_sparse(network)
+
+
+def _goal_connected_sparse(network: Network) -> np.ndarray:
+    """:func:`goal_connected` through a sparse graph and ``csgraph`` (any
+    number of axes)."""
+    labels = network.labels
+    free = (labels == FREE).ravel()
+    goal = (labels == GOAL).ravel()
+    n = labels.size
     ii, jj = [], []
     touches = np.zeros(n, dtype=bool)
     for a in range(network.ndim):

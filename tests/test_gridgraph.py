@@ -11,8 +11,7 @@ from scipy.sparse.csgraph import connected_components
 
 import resistgrid as rg
 from resistgrid._gridgraph import grid3, grid_components
-from resistgrid.network import pair_indices
-from resistgrid.paths import goal_connected
+from resistgrid.paths import _goal_connected_sparse, goal_connected
 
 
 def _reference_components(net):
@@ -20,27 +19,6 @@ def _reference_components(net):
     n = net.size
     adj = sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n))
     return connected_components(adj, directed=False)
-
-
-def _reference_goal_connected(net):
-    free = (net.labels == rg.FREE).ravel()
-    goal = (net.labels == rg.GOAL).ravel()
-    n = net.size
-    ii, jj, touches = [], [], np.zeros(n, dtype=bool)
-    for a in range(net.ndim):
-        lo, hi = (x.ravel() for x in pair_indices(net.shape, a, net.periodic[a]))
-        on = net.g[a].ravel() > 0
-        both = on & free[lo] & free[hi]
-        ii.append(lo[both])
-        jj.append(hi[both])
-        touches[lo[on & free[lo] & goal[hi]]] = True
-        touches[hi[on & free[hi] & goal[lo]]] = True
-    adj = sp.coo_matrix((np.ones(sum(x.size for x in ii)),
-                         (np.concatenate(ii), np.concatenate(jj))), shape=(n, n))
-    _, comp = connected_components(adj, directed=False)
-    good = np.zeros(comp.max() + 1, dtype=bool)
-    good[comp[touches]] = True
-    return (good[comp] & free).reshape(net.shape)
 
 
 def _same_partition(a, b) -> bool:
@@ -92,7 +70,7 @@ def test_kernels_match_sparse_reference(args, cut):
     ref_anchored = np.bincount(comp, weights=gsum, minlength=ncomp) > 0
     np.testing.assert_array_equal(anchored[net_comp], ref_anchored[comp])
     np.testing.assert_array_equal(~ref_anchored[comp] & ~net.fixed.ravel(), net.floating.ravel())
-    np.testing.assert_array_equal(goal_connected(net), _reference_goal_connected(net))
+    np.testing.assert_array_equal(goal_connected(net), _goal_connected_sparse(net))
 
 
 def test_two_cell_periodic_ring_counts_both_resistors():
