@@ -14,6 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._validation import check_memory
+
 __all__ = ["extended_lu_solve"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -155,6 +157,9 @@ def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarra
     """
     b = np.asarray(b, dtype=np.float64)
     n = b.size
+    # scipy hands the factors out as copies (values and row indices, L and U)
+    check_memory("the extended-range substitutions (a copy of the LU factors)",
+                 12.0 * float(lu.nnz))
     a = np.empty(n)
     a[lu.perm_r] = b
     f = np.zeros(n, dtype=np.int64)

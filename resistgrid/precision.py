@@ -251,7 +251,8 @@ def solve_robust(
     GridError
         On invalid options or a grid without goals.
     ProblemTooLargeError
-        If a level's sparse LU factorisation would not fit in memory.
+        If the sparse LU factorisation (and, with the extended scheme, the
+        copy of its factors the substitutions read) would not fit in memory.
 
     Notes
     -----
