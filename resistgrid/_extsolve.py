@@ -16,7 +16,7 @@ from numba import njit
 
 from ._validation import check_memory
 
-__all__ = ["extended_lu_solve"]
+__all__ = ["COEFF_RANGE", "extended_lu_solve"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -126,6 +126,18 @@ def _upper_rows(indptr, indices, data, diag, a, f):
         _normalise(a, f, i, s)
 
 
+#: The block arithmetic is exact to rounding while every coefficient and
+#: right-hand side entry lies in this range (a term then sits within about 400
+#: bits of the top of its block); outside it :func:`extended_lu_solve` declines.
+COEFF_RANGE = (2.0 ** -400, 2.0 ** 100)
+
+
+def _in_range(values: np.ndarray) -> bool:
+    v = np.abs(values)
+    v = v[v > 0]
+    return not v.size or (v.min() >= COEFF_RANGE[0] and v.max() <= COEFF_RANGE[1])
+
+
 def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray:
     """``ln x`` for ``A x = b`` from SuperLU factors of an M-matrix ``A``, ``b >= 0``.
 
@@ -142,9 +154,12 @@ def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarra
 
     Returns
     -------
-    ndarray
+    ndarray or None
         ``ln x`` (``-inf`` where ``x = 0``), with no underflow: values far
-        below 1e-308 come out finite.
+        below 1e-308 come out finite.  None where an entry of ``b`` or of the
+        factors lies outside ``COEFF_RANGE`` (conductances spanning more than
+        about 120 decades), where the block arithmetic could drop a term that
+        matters; use the float64 level scheme there.
 
     Notes
     -----
@@ -160,12 +175,14 @@ def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarra
     # scipy hands the factors out as copies (values and row indices, L and U)
     check_memory("the extended-range substitutions (a copy of the LU factors)",
                  12.0 * float(lu.nnz))
+    L = lu.L.tocsc()
+    U = lu.U.tocsc()
+    if not (_in_range(b) and _in_range(L.data) and _in_range(U.data)):
+        return None
     a = np.empty(n)
     a[lu.perm_r] = b
     f = np.zeros(n, dtype=np.int64)
-    L = lu.L.tocsc()
     _lower(L.indptr, L.indices, L.data, a, f)
-    U = lu.U.tocsc()
     if symmetric and np.array_equal(lu.perm_r, lu.perm_c):
         # a symmetric matrix factored symmetrically: U = diag(U) L^T, and the
         # rows of U are the columns of L (gathers instead of scatters)

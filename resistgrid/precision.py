@@ -194,8 +194,9 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
         rhs /= s
         offset += np.log(s)
         lu = factorize(rows[:, rest], ndim)
-        if extended:
-            Lr[rest] = extended_lu_solve(lu, rhs) + offset
+        ext = extended_lu_solve(lu, rhs) if extended else None
+        if ext is not None:
+            Lr[rest] = ext + offset
             sizes.append(int(rest.size))
             break
         y = lu.solve(rhs)
@@ -239,7 +240,9 @@ def solve_robust(
         factorisation, if cached, is reused).
     scheme : {"extended", "levels"}, keyword-only
         ``"extended"`` (default): one factorisation and substitutions in an
-        extended exponent range.  ``"levels"``: the level scheme, one
+        extended exponent range (the level scheme instead where the factors'
+        entries span more than about 150 decades, beyond what its block
+        arithmetic keeps exact).  ``"levels"``: the level scheme, one
         factorisation per level (an independent route to the same numbers).
 
     Returns
@@ -317,10 +320,10 @@ def solve_robust(
         if lu is None:
             lu = factorize(A, net.ndim)
             net._cache["lu"] = lu
-        if scheme == "levels":
+        Lr = None if scheme == "levels" else extended_lu_solve(lu, bu)
+        if Lr is None:  # asked for, or conductances too far apart for the block arithmetic
             Lr, sizes = level_scheme(A, lu.solve(bu), conn, tau, ndim=net.ndim)
         else:
-            Lr = extended_lu_solve(lu, bu)
             Lr[~conn] = -np.inf
             sizes = [nu]
         log_u[unk] = Lr

@@ -218,3 +218,22 @@ def test_extended_solve_on_a_leaky_chain_far_below_underflow(symmetric):
     x = sp.linalg.spsolve(A.tocsc(), b)
     ok = x > 1e-300
     np.testing.assert_allclose(np.exp(L[ok]), x[ok], rtol=1e-12)
+
+
+def test_extreme_conductance_ratios_fall_back_to_the_level_scheme():
+    # a 1e-130 S link puts factor entries beyond the extended arithmetic's
+    # coefficient range: the level scheme answers instead
+    from resistgrid._extsolve import extended_lu_solve
+    from resistgrid.solvers._direct import factorize
+
+    grid = rg.gallery.corridor(300)
+    g = [c.copy() for c in rg.circuit_conductances(grid)]
+    g[1][1, 150] = 1e-130
+    net = rg.build_network(grid, conductances=tuple(g))
+    A, _ = net.reduced_system()
+    assert extended_lu_solve(factorize(A, 2), np.ones(A.shape[0])) is None
+    f = rg.solve_robust(grid, network=net)
+    assert f.levels > 1
+    assert np.isfinite(f.log_u[1, 1:301]).all()
+    lev = rg.solve_robust(grid, network=net, scheme="levels")
+    np.testing.assert_array_equal(f.log_u, lev.log_u)
