@@ -8,6 +8,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import resistgrid as rg
 from resistgrid.paths import goal_connected, has_descent, valid_cells
@@ -237,3 +239,24 @@ def test_extreme_conductance_ratios_fall_back_to_the_level_scheme():
     assert np.isfinite(f.log_u[1, 1:301]).all()
     lev = rg.solve_robust(grid, network=net, scheme="levels")
     np.testing.assert_array_equal(f.log_u, lev.log_u)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["dirichlet", "neumann"]),
+       st.tuples(st.integers(3, 40), st.integers(3, 40)))
+def test_extended_and_level_schemes_agree_on_random_circuits(seed, bc, shape):
+    rng = np.random.default_rng(seed)
+    labels = rng.choice([0, 0, 0, 0, 1], size=shape).astype(np.int8)
+    labels.flat[rng.integers(labels.size)] = rg.GOAL
+    grid = rg.Grid(labels)
+    # conductances over six decades, as a badly matched resistor grid would have
+    cond = tuple(c * 10.0 ** rng.uniform(-3, 3, c.shape)
+                 for c in rg.circuit_conductances(grid, bc=bc))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        net = rg.build_network(grid, bc=bc, conductances=cond)
+    ext = rg.solve_robust(grid, bc=bc, network=net)
+    lev = rg.solve_robust(grid, bc=bc, network=net, scheme="levels", threshold=1e-30)
+    fin = np.isfinite(lev.log_u)
+    np.testing.assert_array_equal(np.isfinite(ext.log_u), fin)
+    np.testing.assert_allclose(ext.log_u[fin], lev.log_u[fin], rtol=1e-11, atol=1e-10)
