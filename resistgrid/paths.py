@@ -221,23 +221,22 @@ def goal_connected(network: Network) -> np.ndarray:
     >>> rg.paths.goal_connected(rg.build_network(grid)).tolist()
     [[False, True, False, False]]
     """
+    if network.ndim > 3:
+        return _goal_connected_sparse(network)
+    # compiled: components of the free cells, and which of them touch a goal
+    # (a conducting pair to a non-free cell marked 1)
     labels = network.labels
     free = (labels == FREE).ravel()
     goal = (labels == GOAL).ravel()
-    n = labels.size
-    if network.ndim <= 3:
-        # compiled: components of the free cells, and which of them touch a
-        # goal (a conducting pair to a non-free cell marked 1)
-        shape3, per, gs = grid3(network.shape, network.periodic, network.g)
-        blocked = (~free).reshape(shape3)
-        ncomp, comp = grid_components(blocked, *gs, *per)
-        out = [np.empty(n) for _ in range(4)]
-        grid_anchors(blocked, goal.astype(np.float64).reshape(shape3), *gs, *per, *out)
-        touches = out[3] == 1.0
-        good = np.zeros(ncomp, dtype=bool)
-        good[comp[touches]] = True
-        return (good[comp] & free).reshape(network.shape)
-    return _goal_connected_sparse(network)
+    shape3, per, gs = grid3(network.shape, network.periodic, network.g)
+    blocked = (~free).reshape(shape3)
+    ncomp, comp = grid_components(blocked, *gs, *per)
+    out = [np.empty(labels.size) for _ in range(4)]
+    grid_anchors(blocked, goal.astype(np.float64).reshape(shape3), *gs, *per, *out)
+    touches = out[3] == 1.0
+    good = np.zeros(ncomp, dtype=bool)
+    good[comp[touches]] = True
+    return (good[comp] & free).reshape(network.shape)
 
 
 def _goal_connected_sparse(network: Network) -> np.ndarray:
