@@ -157,9 +157,9 @@ def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarra
     ndarray or None
         ``ln x`` (``-inf`` where ``x = 0``), with no underflow: values far
         below 1e-308 come out finite.  None where an entry of ``b`` or of the
-        factors lies outside ``COEFF_RANGE`` (conductances spanning more than
-        about 120 decades), where the block arithmetic could drop a term that
-        matters; use the float64 level scheme there.
+        factors lies outside ``COEFF_RANGE`` (about 1e-120 to 1e30), where the
+        block arithmetic could drop a term that matters; use the float64
+        level scheme there.
 
     Notes
     -----

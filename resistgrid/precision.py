@@ -240,8 +240,8 @@ def solve_robust(
         factorisation, if cached, is reused).
     scheme : {"extended", "levels"}, keyword-only
         ``"extended"`` (default): one factorisation and substitutions in an
-        extended exponent range (the level scheme instead where the factors'
-        entries span more than about 150 decades, beyond what its block
+        extended exponent range (the level scheme instead where an entry of
+        the factors falls outside about 1e-120 to 1e30, beyond what its block
         arithmetic keeps exact).  ``"levels"``: the level scheme, one
         factorisation per level (an independent route to the same numbers).
 
