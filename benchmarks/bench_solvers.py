@@ -108,16 +108,32 @@ def _relax_budget(net, method, tol, budget):
     return max(5, int(budget / per))
 
 
+def _warm_up(job: dict, grid: rg.Grid, method: str, bc: str) -> None:
+    """Solve a small problem of the same kind (dimension, boundary condition,
+    periodic axes) with the same method first, outside the timing: numba
+    loads each compiled kernel from its cache on first use in a process
+    (about 0.1 s in all for the multigrid), pyamg and SuperLU have first-call
+    costs too; the table times every solve after the first."""
+    from resistgrid.solvers import solve_network
+
+    small = rg.gallery.boxes((48, 48) if grid.ndim == 2 else (12,) * grid.ndim)
+    if any(grid.periodic):
+        small = small.replace(periodic=True)
+    use = {"spsolve": "direct", "resolve": "multigrid"}.get(method, method)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        solve_network(rg.build_network(small, bc=bc), method=use, tol=job["tol"], maxiter=20)
+
+
 def worker(job: dict) -> dict:
     import scipy.sparse.linalg as spla
 
     from resistgrid.solvers import solve_network
 
     warnings.simplefilter("ignore", rg.exceptions.FlatFieldWarning)
-    # load the compiled kernels outside the timing
-    solve_network(rg.build_network(rg.gallery.boxes((16,) * job["ndim"])), method="multigrid")
     grid = make_problem(job["problem"])
     method, tol, bc = job["method"], job["tol"], job["problem"].get("bc", "dirichlet")
+    _warm_up(job, grid, method, bc)
     t0 = time.perf_counter()
     net = rg.build_network(grid, bc=bc)
     _ = net.unknown  # connectivity, part of the network build
