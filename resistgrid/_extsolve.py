@@ -138,7 +138,7 @@ def _in_range(values: np.ndarray) -> bool:
     return not v.size or (v.min() >= COEFF_RANGE[0] and v.max() <= COEFF_RANGE[1])
 
 
-def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray:
+def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray | None:
     """``ln x`` for ``A x = b`` from SuperLU factors of an M-matrix ``A``, ``b >= 0``.
 
     Parameters

@@ -10,6 +10,7 @@ millions of resistors that all differ (a tolerance or mismatch study).
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 
@@ -29,6 +30,10 @@ FAST_RANGE = (1e-280, 1e15)
 _K_MIN, _K_MAX = -2, 300  # the exponents the fast range needs
 
 
+_opts = dict(cache=True, nogil=True)
+
+
+@functools.cache
 def _power_table() -> tuple[np.ndarray, np.ndarray]:
     """``10**k`` for ``k`` in ``[_K_MIN, _K_MAX]`` as unevaluated sums ``hi + lo``
     of two doubles (about 106 correct bits), from exact rationals."""
@@ -43,10 +48,7 @@ def _power_table() -> tuple[np.ndarray, np.ndarray]:
     return hi, lo
 
 
-_P_HI, _P_LO = _power_table()
-
-
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _two_prod(a, b):
     """``a * b`` as ``p + e`` exactly (Dekker; no fused multiply-add needed)."""
     p = a * b
@@ -60,7 +62,7 @@ def _two_prod(a, b):
     return p, e
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _scaled(v, k, p_hi, p_lo):
     """``v * 10**k`` as a double-double ``(hi, lo)``."""
     th = p_hi[k - _K_MIN]
@@ -71,7 +73,7 @@ def _scaled(v, k, p_hi, p_lo):
     return s, pe - (s - ph)
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _offset(c, ph, pl):
     """``c - (ph + pl)`` for an integer ``c`` near ``ph`` (exact up to rounding of
     the small result)."""
@@ -79,7 +81,7 @@ def _offset(c, ph, pl):
     return float(c - np.int64(f)) - (ph - f) - pl
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _round_dd(ph, pl):
     """The integer nearest ``ph + pl`` (``|ph| < 2**62``), ties to even."""
     f = math.floor(ph)
@@ -91,7 +93,7 @@ def _round_dd(ph, pl):
     return c
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _digits_of(v, p_hi, p_lo):
     """``(digits, n, decpt)``: the shortest round-trip decimal of ``v`` (in the
     fast range) as an integer of ``n`` digits and the position of the point."""
@@ -134,7 +136,7 @@ def _digits_of(v, p_hi, p_lo):
     return np.int64(0), 0, 0  # pragma: no cover - the 17-digit candidate always serves
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _put_int(out, row, pos, value, width):
     """Write ``value`` as exactly ``width`` decimal digits at ``out[row, pos:]``."""
     for i in range(width - 1, -1, -1):
@@ -143,7 +145,7 @@ def _put_int(out, row, pos, value, width):
     return pos + width
 
 
-@njit(cache=True, nogil=True)
+@njit(**_opts)
 def _format_into(values, out, fast, p_hi, p_lo):
     """Write each fast-range value as ``repr`` would into its row of ``out``."""
     for r in range(values.size):
@@ -226,7 +228,7 @@ def format_floats(values) -> np.ndarray:
     out = np.zeros((v.size, WIDTH), dtype=np.uint8)
     fast = (v >= FAST_RANGE[0]) & (v < FAST_RANGE[1])
     if fast.any():
-        _format_into(v, out, fast, _P_HI, _P_LO)
+        _format_into(v, out, fast, *_power_table())
     res = out.view(f"S{WIDTH}").ravel()
     for i in np.flatnonzero(~fast).tolist():
         res[i] = repr(float(v[i])).encode("ascii")
