@@ -132,10 +132,28 @@ def _upper_rows(indptr, indices, data, diag, a, f):
 COEFF_RANGE = (2.0 ** -400, 2.0 ** 100)
 
 
+@njit(**_opts)
+def _abs_range(values):
+    """Smallest and largest non-zero ``|v|`` (``inf, 0`` if there is none; NaN
+    gives ``nan`` as the largest)."""
+    lo = np.inf
+    hi = 0.0
+    for v in values:
+        a = abs(v)
+        if a != a:
+            return lo, np.nan
+        if a == 0.0:
+            continue
+        if a < lo:
+            lo = a
+        if a > hi:
+            hi = a
+    return lo, hi
+
+
 def _in_range(values: np.ndarray) -> bool:
-    v = np.abs(values)
-    v = v[v > 0]
-    return not v.size or (v.min() >= COEFF_RANGE[0] and v.max() <= COEFF_RANGE[1])
+    lo, hi = _abs_range(np.ascontiguousarray(values, dtype=np.float64))
+    return lo == np.inf or (lo >= COEFF_RANGE[0] and hi <= COEFF_RANGE[1])
 
 
 def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray | None:

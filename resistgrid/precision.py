@@ -268,7 +268,10 @@ def solve_robust(
     both substitutions add non-negative terms only; ``scheme="extended"``
     runs them with every value held as :math:`a\\,2^f` (a double and an
     integer exponent), where nothing underflows, and reads :math:`\\ln u`
-    off at the end: one factorisation, any depth.
+    off at the end: one factorisation, any depth.  Both schemes first solve
+    in plain float64; where every goal-connected :math:`u` stays above the
+    threshold (most maps: a random 512^2 map bottoms out near 1e-87), that
+    solve is already the answer.
 
     ``scheme="levels"`` stays inside float64.  Level 1 solves the whole system
     and accepts the goal-connected cells with :math:`u > \\tau` (the
@@ -320,9 +323,15 @@ def solve_robust(
         if lu is None:
             lu = factorize(A, net.ndim)
             net._cache["lu"] = lu
-        Lr = None if scheme == "levels" else extended_lu_solve(lu, bu)
-        if Lr is None:  # asked for, or conductances too far apart for the block arithmetic
-            Lr, sizes = level_scheme(A, lu.solve(bu), conn, tau, ndim=net.ndim)
+        x = lu.solve(bu)
+        Lr = None
+        if scheme == "extended" and not (x[conn] > tau).all():
+            Lr = extended_lu_solve(lu, bu)
+        if Lr is None:
+            # float64 reaches every connected cell (the first level of both
+            # schemes is then the whole answer), the level scheme was asked
+            # for, or the conductances are too far apart for the block arithmetic
+            Lr, sizes = level_scheme(A, x, conn, tau, ndim=net.ndim)
         else:
             Lr[~conn] = -np.inf
             sizes = [nu]
