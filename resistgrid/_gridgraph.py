@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["grid3", "grid_anchors", "grid_components"]
+__all__ = ["component_extrema", "grid3", "grid_anchors", "grid_components"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -152,3 +152,22 @@ def grid_anchors(fixed, vf, g0, g1, g2, p0, p1, p2, gsum, inj, vmin, vmax):
                 inj[c] = e
                 vmin[c] = lo
                 vmax[c] = hi
+
+
+@njit(**_opts)
+def component_extrema(comp, mask, vmin, vmax, ncomp):
+    """Per component of ``comp`` (over the cells where ``mask``): the smallest
+    ``vmin``, the largest ``vmax`` and the number of cells."""
+    cmin = np.full(ncomp, np.inf)
+    cmax = np.full(ncomp, -np.inf)
+    sizes = np.zeros(ncomp, dtype=np.int64)
+    for i in range(comp.size):
+        if not mask[i]:
+            continue
+        c = comp[i]
+        sizes[c] += 1
+        if vmin[i] < cmin[c]:
+            cmin[c] = vmin[i]
+        if vmax[i] > cmax[c]:
+            cmax[c] = vmax[i]
+    return cmin, cmax, sizes

@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from ._gridgraph import grid3, grid_anchors, grid_components
+from ._gridgraph import component_extrema, grid3, grid_anchors, grid_components
 from ._validation import check_choice, check_memory
 from .exceptions import FlatFieldWarning, GridError
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
@@ -261,12 +261,7 @@ class Network:
         """
         ncomp, comp, anchored, _, _, vmin, vmax = self._components
         unk = self.unknown.ravel()
-        c = comp[unk]
-        cmin = np.full(ncomp, np.inf)
-        cmax = np.full(ncomp, -np.inf)
-        np.minimum.at(cmin, c, vmin[unk])
-        np.maximum.at(cmax, c, vmax[unk])
-        sizes = np.bincount(c, minlength=ncomp)
+        cmin, cmax, sizes = component_extrema(comp, unk, vmin, vmax, ncomp)
         flat = anchored & (cmin == self.low) & (cmax == self.low) & (sizes > 0)
         return [int(s) for s in sizes[flat]]
 

@@ -35,6 +35,7 @@ __all__ = [
     "aggregate_sum",
     "block_aggregate",
     "block_sum",
+    "coarsen_blocks",
     "csr_apply",
     "csr_prolong_sweep",
     "csr_sweep",
@@ -636,6 +637,45 @@ def block_aggregate(unknown, g0, g1, g2, p0, p1, p2, agg, cap):
                     i, j, k = 2 * bi + (s >> 2), 2 * bj + ((s >> 1) & 1), 2 * bk + (s & 1)
                     agg[i, j, k] = number[root]
     return count, block_of[:count].copy()
+
+
+@njit(**_opts)
+def coarsen_blocks(unknown, g0, g1, g2, p0, p1, p2, leak, agg, c0, c1, c2, unknown_c, leak_c):
+    """Aggregation by 2 x 2 x 2 blocks in one pass: ``agg`` (the block of every
+    unknown, -1 elsewhere), the coarse pair conductances ``c0, c1, c2`` (sums
+    of the conductances between unknowns that cross a block face; the coarse
+    arrays come zeroed), which blocks hold an unknown, and the block sums
+    of the leaks."""
+    n0, n1, n2 = unknown.shape
+    m0, m1, m2 = unknown_c.shape
+    w0 = p0 and m0 > 1
+    w1 = p1 and m1 > 1
+    w2 = p2 and m2 > 1
+    for i in range(n0):
+        bi = i // 2
+        # the pair (i, i + 1) crosses a block face at odd i, and the wrap pair
+        x0 = (i % 2 == 1 and i + 1 < n0) or (w0 and i == n0 - 1)
+        ip = i + 1 if i + 1 < n0 else 0
+        for j in range(n1):
+            bj = j // 2
+            x1 = (j % 2 == 1 and j + 1 < n1) or (w1 and j == n1 - 1)
+            jp = j + 1 if j + 1 < n1 else 0
+            for k in range(n2):
+                if not unknown[i, j, k]:
+                    agg[i, j, k] = -1
+                    continue
+                bk = k // 2
+                agg[i, j, k] = (bi * m1 + bj) * m2 + bk
+                unknown_c[bi, bj, bk] = True
+                leak_c[bi, bj, bk] += leak[i, j, k]
+                if x0 and unknown[ip, j, k]:
+                    c0[bi, bj, bk] += g0[i, j, k]
+                if x1 and unknown[i, jp, k]:
+                    c1[bi, bj, bk] += g1[i, j, k]
+                if (k % 2 == 1 and k + 1 < n2) or (w2 and k == n2 - 1):
+                    kp = k + 1 if k + 1 < n2 else 0
+                    if unknown[i, j, kp]:
+                        c2[bi, bj, bk] += g2[i, j, k]
 
 
 @njit(**_opts)

@@ -177,30 +177,18 @@ class GridLevel:
         """The Galerkin coarse grid of aggregation by 2 x 2 x 2 blocks (every
         unknown of a block in one aggregate): block sums of the conductances
         crossing block faces and of the leaks."""
-        shape3 = self.shape3
-        mshape = tuple((n + 1) // 2 for n in shape3)
-        # agg: the block of every unknown
-        ii = [np.arange(n, dtype=np.int32) // 2 for n in shape3]
-        blk = ((ii[0][:, None, None] * mshape[1] + ii[1][None, :, None]) * mshape[2]
-               + ii[2][None, None, :])
-        np.copyto(self.agg, np.where(self.unknown, blk, -1).astype(np.int32))
-        g_c, per_c = [], []
+        mshape = tuple((n + 1) // 2 for n in self.shape3)
+        per_c = [p and m > 1 for p, m in zip(self.per, mshape)]
+        g_c = []
         for a3 in range(3):
-            n, m = shape3[a3], mshape[a3]
-            others = [b for b in range(3) if b != a3]
-            per = self.per[a3] and m > 1
-            if m < 2:
-                ps = list(mshape)
-                ps[a3] = 0
-                g_c.append(np.zeros(ps))
-                per_c.append(False)
-                continue
-            cross = [2 * q + 1 for q in range(m - 1)] + ([n - 1] if per else [])
-            sel = np.take(self._unknown_pairs(a3), cross, axis=a3)
-            g_c.append(np.ascontiguousarray(_block_sum(sel, others)))
-            per_c.append(per)
-        unknown_c = _block_sum(self.unknown.view(np.uint8), range(3)) > 0
-        leak_c = _block_sum(self.leak, range(3))
+            ps = list(mshape)
+            m = mshape[a3]
+            ps[a3] = 0 if m < 2 else (m if per_c[a3] else m - 1)
+            g_c.append(np.zeros(ps))
+        unknown_c = np.zeros(mshape, dtype=bool)
+        leak_c = np.zeros(mshape)
+        K.coarsen_blocks(self.unknown, *self.g, *self.per, self.leak, self.agg, *g_c,
+                         unknown_c, leak_c)
         d_c = np.empty(mshape)
         inner = np.empty(mshape)
         K.grid_setup(unknown_c, *g_c, *per_c, d_c, inner)
@@ -626,18 +614,23 @@ def solve_multigrid(
     shift = float(net.high)
     b, y, leak = _fine_vectors(net, h, x0, shift)
     F = h.fine
-    bphi_norm = float(np.linalg.norm(b + shift * leak))
+    r = np.empty_like(b)
+    q = np.empty_like(b)
+    z = np.empty_like(b)
+    p = np.empty_like(b)
+    np.multiply(leak, shift, out=q)  # b of the potential itself: b + shift * leak
+    q += b
+    bphi_norm = float(np.linalg.norm(q))
     norm = bphi_norm if bphi_norm > 0 else 1.0
     target = tol * norm
     goal = min(tol, floor) * norm if floor is not None else target
     if maxiter is None:
         maxiter = 200
-    r = np.empty_like(b)
-    q = np.empty_like(b)
-    z = np.empty_like(b)
-    p = np.empty_like(b)
-    F.apply(y, q)
-    np.subtract(b, q, out=r)
+    if x0 is None:  # y = 0: the residual is b
+        np.copyto(r, b)
+    else:
+        F.apply(y, q)
+        np.subtract(b, q, out=r)
     rn = float(np.linalg.norm(r))
     history = [rn / norm]
     yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
@@ -676,12 +669,13 @@ def solve_multigrid(
             ConvergenceWarning,
             stacklevel=3,
         )
-    base = np.where(net.fixed, net.v_fixed, net.high).astype(np.float64)
-    if h.structured:
-        phi = base + y.reshape(net.shape)
+    if h.structured:  # y is 0 away from the unknowns
+        phi = y.reshape(net.shape)
+        phi += shift
     else:
-        phi = base
+        phi = np.full(net.shape, shift)
         phi[net.unknown] += y
+    np.copyto(phi, net.v_fixed, where=net.fixed)
     info = {
         "iterations": it,
         "history": history,
