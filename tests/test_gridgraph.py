@@ -92,3 +92,23 @@ def test_large_grid_components_are_the_free_regions():
     conn = goal_connected(net)
     assert conn[:, :150].sum() == 200 * 150 - 1
     assert not conn[:, 151:].any()
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 8), st.integers(1, 400))
+def test_component_extrema_match_numpy(seed, ncomp, n):
+    from resistgrid._gridgraph import component_extrema
+
+    rng = np.random.default_rng(seed)
+    comp = rng.integers(0, ncomp, n)
+    mask = rng.random(n) < 0.7
+    vmin = np.where(rng.random(n) < 0.3, np.inf, rng.choice([0.0, 0.5, 1.0], n))
+    vmax = np.where(rng.random(n) < 0.3, -np.inf, rng.choice([0.0, 0.5, 1.0], n))
+    cmin, cmax, sizes = component_extrema(comp, mask, vmin, vmax, ncomp)
+    ref_min = np.full(ncomp, np.inf)
+    ref_max = np.full(ncomp, -np.inf)
+    np.minimum.at(ref_min, comp[mask], vmin[mask])
+    np.maximum.at(ref_max, comp[mask], vmax[mask])
+    np.testing.assert_array_equal(cmin, ref_min)
+    np.testing.assert_array_equal(cmax, ref_max)
+    np.testing.assert_array_equal(sizes, np.bincount(comp[mask], minlength=ncomp))

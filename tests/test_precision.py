@@ -260,3 +260,42 @@ def test_extended_and_level_schemes_agree_on_random_circuits(seed, bc, shape):
     fin = np.isfinite(lev.log_u)
     np.testing.assert_array_equal(np.isfinite(ext.log_u), fin)
     np.testing.assert_allclose(ext.log_u[fin], lev.log_u[fin], rtol=1e-11, atol=1e-10)
+    # these circuits stay inside float64, so solve_robust answers with one
+    # float64 solve; the extended substitutions on the same factors agree
+    unk = net.unknown
+    if unk.any():
+        from resistgrid._extsolve import extended_lu_solve
+        from resistgrid.precision import _goal_conductance
+
+        L = extended_lu_solve(net._cache["lu"], _goal_conductance(net)[unk.ravel()])
+        if L is not None:
+            ok = fin[unk]
+            np.testing.assert_allclose(L[ok], lev.log_u[unk][ok], rtol=1e-11, atol=1e-10)
+
+
+def test_float64_suffices_on_shallow_grids_and_the_extended_route_agrees():
+    # a 40^2 box map bottoms out far above float64's underflow: the first
+    # (float64) solve is the answer, and the extended substitutions give the
+    # same numbers
+    from resistgrid._extsolve import extended_lu_solve
+    from resistgrid.precision import _goal_conductance
+
+    grid = rg.gallery.boxes((40, 50))
+    f = rg.solve_robust(grid)
+    assert f.levels == 1 and f.level_sizes == [f.network.n_unknowns]
+    fin = np.isfinite(f.log_u)
+    assert f.log10_u[fin].min() > -280
+    unk = f.network.unknown
+    L = extended_lu_solve(f.network._cache["lu"], _goal_conductance(f.network)[unk.ravel()])
+    np.testing.assert_allclose(L[fin[unk]], f.log_u[unk][fin[unk]], rtol=1e-13, atol=1e-12)
+
+
+def test_coefficient_range_check():
+    from resistgrid._extsolve import _in_range
+
+    assert _in_range(np.array([0.0, 1.0, -3.0, 1e-100]))
+    assert _in_range(np.zeros(3)) and _in_range(np.zeros(0))
+    assert not _in_range(np.array([1.0, 1e-130]))
+    assert not _in_range(np.array([1.0, 1e40]))
+    assert not _in_range(np.array([1.0, np.nan, 2.0]))
+    assert not _in_range(np.array([np.inf, 1.0]))
