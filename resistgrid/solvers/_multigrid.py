@@ -159,19 +159,7 @@ class GridLevel:
     def open_edges(self) -> bool:
         """Whether some unknown has an open (0) edge to a neighbour: an obstacle
         under Neumann walls, or a cut in custom conductances."""
-        unk = self.unknown
-        for a3 in range(3):
-            n = self.shape3[a3]
-            if n < 2:
-                continue
-            if self.per[a3]:
-                either = unk | np.roll(unk, -1, axis=a3)
-            else:
-                either = (unk[_axis_slice(3, a3, slice(0, n - 1))]
-                          | unk[_axis_slice(3, a3, slice(1, n))])
-            if (self.g[a3][either] <= 0).any():
-                return True
-        return False
+        return bool(K.grid_open_edges(self.unknown, *self.g, *self.per))
 
     def coarsen_blocks(self) -> GridLevel:
         """The Galerkin coarse grid of aggregation by 2 x 2 x 2 blocks (every
@@ -548,10 +536,10 @@ def _fine_vectors(net: Network, h: Hierarchy, x0, shift: float):
     unk = net.unknown
     F = h.fine
     if h.structured:
-        f = np.where(net.fixed, net.v_fixed - shift, 0.0).reshape(F.shape3)
-        b = F.vec()
-        F.apply(f, b)
-        np.negative(b, out=b)
+        b = np.empty(F.shape3)
+        K.grid_fixed_rhs(F.unknown, net.fixed.reshape(F.shape3),
+                         np.ascontiguousarray(net.v_fixed, dtype=np.float64).reshape(F.shape3),
+                         shift, *F.g, *F.per, b)
         if net.v_wall != shift:
             wall = np.zeros(net.shape)
             _add_walls(net, wall, np.zeros(net.shape))
