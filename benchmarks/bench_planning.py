@@ -107,7 +107,19 @@ def precision_row(name, grid, *, sample, rng):
             f"{t_r / t_auto:.1f}"]
 
 
+def _warm_up():
+    """First calls outside the timing: scipy's SuperLU, numba loading its
+    cached kernels (about 0.1 s per process) and the robust solve."""
+    g = rg.gallery.boxes((48, 48))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for method in ("direct", "multigrid", "auto"):
+            rg.solve(g, method=method)
+        rg.solve_robust(g)
+
+
 def part_precision(args, rng):
+    _warm_up()
     rows = []
     names = MOVINGAI[:4] if args.quick else MOVINGAI
     for name in progress(names, desc="precision"):
