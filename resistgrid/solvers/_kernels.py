@@ -22,7 +22,9 @@ The grid sweep is red-black and *fused*: it updates the red cells of plane
 streams through the cache once per sweep; the residual and its restriction
 ride along two planes behind, and the prolongation two planes ahead of the
 backward sweep.  The stencil is written out inside each loop (numba would
-otherwise pay a call with reference counting per cell).
+otherwise pay a call with reference counting per cell), the end cells of a
+row included: one inlined helper for those made the 1024^2 solve about 10 %
+slower.
 """
 
 from __future__ import annotations
@@ -119,7 +121,9 @@ def grid_fixed_rhs(unknown, fixed, vf, shift, g0, g1, g2, p0, p1, p2, b):
     """``b_i = sum_j g_ij (v_j - shift)`` over the fixed neighbours ``j`` of
     every unknown ``i`` (0 elsewhere): the right-hand side of the unknowns
     ``phi - shift`` without the wall terms.  The terms are summed in the
-    order of :func:`grid_apply`."""
+    order of :func:`grid_apply`.  (The network's anchors hold ``sum g v``;
+    subtracting ``shift`` times their conductance sum afterwards would leave
+    rounding residue next to obstacles at the rail, where this gives 0.)"""
     n0, n1, n2 = unknown.shape
     for i in range(n0):
         ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
