@@ -43,7 +43,8 @@ import resistgrid as rg
 RELAXATIONS = ("jacobi", "gauss-seidel", "sor")
 #: 3-D direct solves are timed up to this many unknowns (a 32^3 box problem).
 DIRECT_3D_LIMIT = 40_000
-ALL_METHODS = ("spsolve", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid")
+ALL_METHODS = ("spsolve", "direct", "jacobi", "gauss-seidel", "sor", "amg", "multigrid",
+               "multigrid-1t")
 
 #: Doubles (8 B) per cell a multigrid-CG iteration must stream on the finest
 #: level, by dimension: the fused forward sweep with residual and restriction
@@ -122,7 +123,8 @@ def _warm_up(job: dict, grid: rg.Grid, method: str, bc: str) -> None:
     use = {"spsolve": "direct", "resolve": "multigrid"}.get(method, method)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        solve_network(rg.build_network(small, bc=bc), method=use, tol=job["tol"], maxiter=20)
+        solve_network(rg.build_network(small, bc=bc), method=use, tol=job["tol"], maxiter=20,
+                      workers=job.get("workers"))
 
 
 def worker(job: dict) -> dict:
@@ -180,7 +182,7 @@ def worker(job: dict) -> dict:
                        agree=float(np.abs(cold.phi - warm.phi).max()))
         else:
             phi, _, info = solve_network(net, method=method, tol=tol,
-                                         maxiter=job.get("maxiter"))
+                                         maxiter=job.get("maxiter"), workers=job.get("workers"))
     elapsed = time.perf_counter() - t0
     if exact:
         peak = _status_mb("VmHWM") - base
@@ -272,7 +274,8 @@ def main(argv=None) -> int:
     main_probs, extra_probs = problems(quick)
     rows = []
     jobs = [(p, m) for p in main_probs for m in ALL_METHODS]
-    jobs += [(p, m) for p in extra_probs for m in ("spsolve", "amg", "multigrid")]
+    jobs += [(p, m) for p in extra_probs
+             for m in ("spsolve", "amg", "multigrid", "multigrid-1t")]
     jobs += [(p, "multigrid-1e-14") for p in (main_probs if quick else main_probs + extra_probs)]
     big2d = [p for p in main_probs if len(p["shape"]) == 2][-1]
     big3d = [p for p in main_probs if len(p["shape"]) == 3][-1]
@@ -280,8 +283,9 @@ def main(argv=None) -> int:
     for spec, method in jobs:
         ndim = 2 if spec["kind"] == "map" else len(spec["shape"])
         tol = 1e-14 if method == "multigrid-1e-14" else args.tol
-        job = dict(problem=spec, method=method.replace("-1e-14", ""), tol=tol, ndim=ndim,
-                   budget=budget, direct_limit=direct_limit)
+        job = dict(problem=spec, method=method.replace("-1e-14", "").replace("-1t", ""),
+                   tol=tol, ndim=ndim, budget=budget, direct_limit=direct_limit,
+                   workers=1 if method.endswith("-1t") else None)
         res = run_job(job, timeout)
         res.update(problem=_label(spec), method=method, ndim=ndim)
         rows.append(res)

@@ -17,6 +17,7 @@ __all__ = [
     "check_memory",
     "check_per_axis",
     "check_tol",
+    "check_workers",
     "normalise_cell",
 ]
 
@@ -38,6 +39,20 @@ def check_tol(tol, name: str = "tol") -> float:
     if not np.isfinite(t) or t <= 0:
         raise GridError(f"{name} must be a positive finite number; got {tol!r}")
     return t
+
+
+def check_workers(workers) -> int:
+    """Threads for the multigrid: a positive integer, or None for every
+    thread numba has (``NUMBA_NUM_THREADS``, the CPU count by default);
+    capped at that."""
+    import numba
+
+    most = int(numba.config.NUMBA_NUM_THREADS)
+    if workers is None:
+        return most
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise GridError(f"workers must be a positive integer or None; got {workers!r}")
+    return min(int(workers), most)
 
 
 def check_finite_positive(name: str, values) -> np.ndarray:

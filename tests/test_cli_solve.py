@@ -107,3 +107,18 @@ def test_goal_errors_use_command_line_coordinates(tmp_path, capsys):
     assert "--goal 6,0 lies outside the map (6x6 cells, X by Y)" in capsys.readouterr().err
     assert main(["solve", str(src), "--goal", "4,2", "--out", out]) == 0
     assert np.load(out)[2, 4] == 0.0
+
+
+def test_workers_option(tmp_path, capsys):
+    src = tmp_path / "boxes.npy"
+    g = rg.gallery.boxes((200, 200), seed=4)
+    np.save(src, g.labels)
+    out1, out2 = tmp_path / "one.npy", tmp_path / "two.npy"
+    assert main(["solve", str(src), "--method", "multigrid", "--workers", "1", "--out",
+                 str(out1)]) == 0
+    assert main(["solve", str(src), "--method", "multigrid", "--workers", "2", "--out",
+                 str(out2)]) == 0
+    np.testing.assert_allclose(np.load(out2), np.load(out1), rtol=0, atol=1e-12)
+    capsys.readouterr()
+    assert main(["solve", str(src), "--workers", "0", "--out", str(tmp_path / "o.npy")]) == 2
+    assert "workers must be a positive integer or None; got 0" in capsys.readouterr().err

@@ -81,6 +81,8 @@ def add_solver_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tol", type=float, default=1e-10,
                    help="relative residual of iterative solvers (default: 1e-10)")
     p.add_argument("--maxiter", type=int, default=None, help="iteration cap of iterative solvers")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads for the multigrid (default: every numba thread)")
 
 
 def add_map_options(p: argparse.ArgumentParser) -> None:

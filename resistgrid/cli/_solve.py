@@ -39,7 +39,7 @@ def run(args) -> int:
         grid = place_cells(grid, args.goal, label=GOAL, flag="--goal")
     t0 = time.perf_counter()
     field = solve(grid, bc=args.bc, method=args.method, tol=args.tol, maxiter=args.maxiter,
-                  wall=args.wall)
+                  wall=args.wall, workers=args.workers)
     dt = time.perf_counter() - t0
     save_npy(args.out, field.phi)
     if args.plot:

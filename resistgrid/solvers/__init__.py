@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_choice, check_tol
+from .._validation import check_choice, check_tol, check_workers
 from ..exceptions import GridError
 from ..field import Field
 from ..grid import Grid
@@ -105,10 +105,12 @@ def solve_network(
     maxiter: int | None = None,
     x0=None,
     omega: float | None = None,
+    workers: int | None = None,
 ) -> tuple[np.ndarray, str, dict]:
     """Solve a built network; returns ``(phi, method_used, info)``."""
     check_choice("method", method, METHODS)
     tol = check_tol(tol)
+    workers = check_workers(workers)
     maxiter = _check_maxiter(maxiter)
     x0 = _check_x0(x0, net.shape)
     floor = None
@@ -121,7 +123,8 @@ def solve_network(
         phi, info = relax(net, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega)
         return phi, method, info
     if method == "multigrid":
-        phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor)
+        phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor,
+                                    workers=workers)
         return phi, method, info
     A, b = net.reduced_system()
     if method == "direct":
@@ -146,6 +149,7 @@ def solve(
     omega: float | None = None,
     network: Network | None = None,
     k: float | None = None,
+    workers: int | None = None,
 ) -> Field:
     """Solve the resistive grid's Kirchhoff equations for the node voltages.
 
@@ -192,6 +196,11 @@ keyword-only
         If given, solve both boundary conditions and return the blend
         ``k phi_D + (1 - k) phi_N`` (a :class:`BlendedField`); ``bc`` is then
         ignored.
+    workers : int, optional, keyword-only
+        Threads for the multigrid (the other methods run on one): every
+        thread numba has by default (``NUMBA_NUM_THREADS``, the CPU count),
+        at most that many.  The potential does not depend on it beyond the
+        order of the sums in the conjugate-gradient coefficients.
 
     Returns
     -------
@@ -231,12 +240,12 @@ keyword-only
 
         k = check_k(k)
         opts = dict(method=method, tol=tol, maxiter=maxiter, x0=x0, wall=wall, high=high,
-                    low=low, omega=omega)
+                    low=low, omega=omega, workers=workers)
         return blend(solve(grid, bc="dirichlet", **opts), solve(grid, bc="neumann", **opts), k)
     if network is None:
         network = build_network(grid, bc=bc, wall=wall, high=high, low=low)
     phi, used, info = solve_network(
-        network, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega
+        network, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega, workers=workers
     )
     return Field(
         phi=phi,

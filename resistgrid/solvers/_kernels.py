@@ -30,7 +30,7 @@ slower.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 __all__ = [
     "aggregate_graph",
@@ -44,13 +44,18 @@ __all__ = [
     "csr_sweep_restrict",
     "edges_to_csr",
     "grid_apply",
+    "grid_apply_par",
     "grid_fixed_rhs",
     "grid_prolong_sweep",
+    "grid_prolong_sweep_par",
     "grid_open_edges",
     "grid_setup",
     "grid_sweep_restrict",
+    "grid_sweep_restrict_par",
     "update_p",
+    "update_p_par",
     "update_xr",
+    "update_xr_par",
 ]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -400,39 +405,80 @@ def _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, rc)
 
 
 @njit(**_opts)
-def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
-    """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
+def _apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, r_lo, r_hi):
+    """``q = A p`` over rows ``r_lo .. r_hi - 1`` (row ``r`` is ``(r // n1, r % n1)``);
+    returns ``p . q`` there."""
     n0, n1, n2 = p.shape
     dot = 0.0
-    for i in range(n0):
-        for j in range(n1):
-            ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
-            im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
-            jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
-            jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
-            kind = 2
-            if jp >= 0 and jm >= 0:
-                kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-            k0 = 0
-            klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
-            first = k0 == 0
-            last = klast == n2 - 1 and klast > 0
-            k_first = k0 + 1 if first else k0
-            k_end = klast - 1 if last else klast
-            cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
-            pre = 0 if first else -1
-            post = klast if last else -1
-            if pre >= 0:
-                k = pre
+    for r in range(r_lo, r_hi):
+        i = r // n1
+        j = r - i * n1
+        ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
+        im = i - 1 if i > 0 else (n0 - 1 if p0 else -1)
+        jp = j + 1 if j + 1 < n1 else (0 if p1 else -1)
+        jm = j - 1 if j > 0 else (n1 - 1 if p1 else -1)
+        kind = 2
+        if jp >= 0 and jm >= 0:
+            kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
+        k0 = 0
+        klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
+        first = k0 == 0
+        last = klast == n2 - 1 and klast > 0
+        k_first = k0 + 1 if first else k0
+        k_end = klast - 1 if last else klast
+        cnt = (k_end - k_first) // 1 + 1 if k_end >= k_first else 0
+        pre = 0 if first else -1
+        post = klast if last else -1
+        if pre >= 0:
+            k = pre
+            s = d[i, j, k] * p[i, j, k]
+            if k + 1 < n2:
+                s -= g2[i, j, k] * p[i, j, k + 1]
+            elif p2:
+                s -= g2[i, j, k] * p[i, j, 0]
+            if k > 0:
+                s -= g2[i, j, k - 1] * p[i, j, k - 1]
+            elif p2:
+                s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+            if jp >= 0:
+                s -= g1[i, j, k] * p[i, jp, k]
+            if jm >= 0:
+                s -= g1[i, jm, k] * p[i, jm, k]
+            if ip >= 0:
+                s -= g0[i, j, k] * p[ip, j, k]
+            if im >= 0:
+                s -= g0[im, j, k] * p[im, j, k]
+            if d[i, j, k] == 0.0:
+                s = 0.0
+            q[i, j, k] = s
+            dot += s * p[i, j, k]
+        if kind == 0:
+            for u in range(cnt):
+                k = k_first + u
+                s = d[i, j, k] * p[i, j, k] - (
+                    g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                    + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k])
+                if d[i, j, k] == 0.0:
+                    s = 0.0
+                q[i, j, k] = s
+                dot += s * p[i, j, k]
+        elif kind == 1:
+            for u in range(cnt):
+                k = k_first + u
+                s = d[i, j, k] * p[i, j, k] - (
+                    g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
+                    + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k]
+                    + g0[i, j, k] * p[ip, j, k] + g0[im, j, k] * p[im, j, k])
+                if d[i, j, k] == 0.0:
+                    s = 0.0
+                q[i, j, k] = s
+                dot += s * p[i, j, k]
+        else:
+            for u in range(cnt):
+                k = k_first + u
                 s = d[i, j, k] * p[i, j, k]
-                if k + 1 < n2:
-                    s -= g2[i, j, k] * p[i, j, k + 1]
-                elif p2:
-                    s -= g2[i, j, k] * p[i, j, 0]
-                if k > 0:
-                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
-                elif p2:
-                    s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+                s -= g2[i, j, k] * p[i, j, k + 1]
+                s -= g2[i, j, k - 1] * p[i, j, k - 1]
                 if jp >= 0:
                     s -= g1[i, j, k] * p[i, jp, k]
                 if jm >= 0:
@@ -445,69 +491,36 @@ def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
                     s = 0.0
                 q[i, j, k] = s
                 dot += s * p[i, j, k]
-            if kind == 0:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = d[i, j, k] * p[i, j, k] - (
-                        g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
-                        + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k])
-                    if d[i, j, k] == 0.0:
-                        s = 0.0
-                    q[i, j, k] = s
-                    dot += s * p[i, j, k]
-            elif kind == 1:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = d[i, j, k] * p[i, j, k] - (
-                        g2[i, j, k] * p[i, j, k + 1] + g2[i, j, k - 1] * p[i, j, k - 1]
-                        + g1[i, j, k] * p[i, jp, k] + g1[i, jm, k] * p[i, jm, k]
-                        + g0[i, j, k] * p[ip, j, k] + g0[im, j, k] * p[im, j, k])
-                    if d[i, j, k] == 0.0:
-                        s = 0.0
-                    q[i, j, k] = s
-                    dot += s * p[i, j, k]
-            else:
-                for u in range(cnt):
-                    k = k_first + u
-                    s = d[i, j, k] * p[i, j, k]
-                    s -= g2[i, j, k] * p[i, j, k + 1]
-                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
-                    if jp >= 0:
-                        s -= g1[i, j, k] * p[i, jp, k]
-                    if jm >= 0:
-                        s -= g1[i, jm, k] * p[i, jm, k]
-                    if ip >= 0:
-                        s -= g0[i, j, k] * p[ip, j, k]
-                    if im >= 0:
-                        s -= g0[im, j, k] * p[im, j, k]
-                    if d[i, j, k] == 0.0:
-                        s = 0.0
-                    q[i, j, k] = s
-                    dot += s * p[i, j, k]
-            if post >= 0:
-                k = post
-                s = d[i, j, k] * p[i, j, k]
-                if k + 1 < n2:
-                    s -= g2[i, j, k] * p[i, j, k + 1]
-                elif p2:
-                    s -= g2[i, j, k] * p[i, j, 0]
-                if k > 0:
-                    s -= g2[i, j, k - 1] * p[i, j, k - 1]
-                elif p2:
-                    s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
-                if jp >= 0:
-                    s -= g1[i, j, k] * p[i, jp, k]
-                if jm >= 0:
-                    s -= g1[i, jm, k] * p[i, jm, k]
-                if ip >= 0:
-                    s -= g0[i, j, k] * p[ip, j, k]
-                if im >= 0:
-                    s -= g0[im, j, k] * p[im, j, k]
-                if d[i, j, k] == 0.0:
-                    s = 0.0
-                q[i, j, k] = s
-                dot += s * p[i, j, k]
+        if post >= 0:
+            k = post
+            s = d[i, j, k] * p[i, j, k]
+            if k + 1 < n2:
+                s -= g2[i, j, k] * p[i, j, k + 1]
+            elif p2:
+                s -= g2[i, j, k] * p[i, j, 0]
+            if k > 0:
+                s -= g2[i, j, k - 1] * p[i, j, k - 1]
+            elif p2:
+                s -= g2[i, j, n2 - 1] * p[i, j, n2 - 1]
+            if jp >= 0:
+                s -= g1[i, j, k] * p[i, jp, k]
+            if jm >= 0:
+                s -= g1[i, jm, k] * p[i, jm, k]
+            if ip >= 0:
+                s -= g0[i, j, k] * p[ip, j, k]
+            if im >= 0:
+                s -= g0[im, j, k] * p[im, j, k]
+            if d[i, j, k] == 0.0:
+                s = 0.0
+            q[i, j, k] = s
+            dot += s * p[i, j, k]
     return dot
+
+
+@njit(**_opts)
+def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
+    """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
+    return _apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, 0, p.shape[0] * p.shape[1])
 
 
 
@@ -908,3 +921,163 @@ def csr_apply(indptr, indices, data, d, p, q):
         q[i] = s
         dot += s * p[i]
     return dot
+
+
+# -- two or more threads on the grid level -------------------------------------
+# The slabs (planes, or rows of a 2-D grid) are cut into chunks at even
+# indices, so that no 2 x 2 x 2 aggregate straddles two chunks.  Red-black is a
+# proper colouring here (the callers check), so a forward sweep is "every red
+# cell from the old black values, then every black cell from the new red
+# ones" whatever the order inside a colour: the threaded sweeps give the same
+# iterate as the single-threaded ones.  The cells next to a cut are done
+# before the chunks start (the red cells of the two slabs beside it, for the
+# forward sweep; the black ones for the backward sweep) and their residuals
+# after the chunks end, so no chunk reads a value that another is writing.
+_popts = dict(_opts, parallel=True)
+
+
+@njit(**_opts)
+def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi, m):
+    """The forward sweep and red residuals of slabs ``lo .. hi - 1``, less
+    what :func:`grid_sweep_restrict_par` does at the cuts."""
+    n1 = x.shape[1]
+    cut_lo = lo > 0
+    cut_hi = hi < m
+    if zero and not cut_lo:
+        i, jl, jh = _slab(lo, planes, n1)
+        _zero_rows(x, i, jl, jh)
+    for s in range(lo, hi + 2):
+        t = s + 1
+        if zero and t < hi and not (cut_lo and t < lo + 2) and not (cut_hi and t >= hi - 2):
+            i, jl, jh = _slab(t, planes, n1)
+            _zero_rows(x, i, jl, jh)
+        if s < hi and not (cut_lo and s == lo) and not (cut_hi and s == hi - 1):
+            i, jl, jh = _slab(s, planes, n1)
+            _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
+        t = s - 1
+        if lo <= t < hi:
+            i, jl, jh = _slab(t, planes, n1)
+            _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, False)
+        t = s - 2
+        if lo <= t < hi and not (cut_lo and t == lo) and not (cut_hi and t == hi - 1):
+            i, jl, jh = _slab(t, planes, n1)
+            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, agg, rc)
+
+
+@njit(**_popts)
+def grid_sweep_restrict_par(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, cuts):
+    """:func:`grid_sweep_restrict` (``colour=0``, no wrap along the slab axis)
+    on ``cuts.size - 1`` threads; ``cuts`` are the chunk bounds (even,
+    ``0 = cuts[0] < ... < cuts[-1] = m``, at least 4 slabs apart)."""
+    n1 = x.shape[1]
+    planes = x.shape[0] > 1
+    m = x.shape[0] if planes else n1
+    nt = cuts.size - 1
+    for n in range(rc.size):
+        rc[n] = 0.0
+    for c in range(1, nt):
+        cut = cuts[c]
+        if zero:
+            for t in range(cut - 2, cut + 2):
+                i, jl, jh = _slab(t, planes, n1)
+                _zero_rows(x, i, jl, jh)
+        for t in range(cut - 1, cut + 1):
+            i, jl, jh = _slab(t, planes, n1)
+            _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
+    for c in prange(nt):
+        _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes,
+                   cuts[c], cuts[c + 1], m)
+    for c in range(1, nt):
+        cut = cuts[c]
+        for t in range(cut - 1, cut + 1):
+            i, jl, jh = _slab(t, planes, n1)
+            _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, agg, rc)
+
+
+@njit(**_opts)
+def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, m):
+    """The prolongation and backward sweep of slabs ``lo .. hi - 1``, less
+    what :func:`grid_prolong_sweep_par` does at the cuts; returns ``b . x``
+    over the cells it updates."""
+    n1 = x.shape[1]
+    cut_lo = lo > 0
+    cut_hi = hi < m
+    if not cut_hi:
+        for t in range(hi - 1, hi - 3, -1):
+            i, jl, jh = _slab(t, planes, n1)
+            _prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+    dot = 0.0
+    for s in range(hi, lo - 1, -1):
+        t = s - 2
+        if lo <= t < hi - 2 and not (cut_lo and t < lo + 2):
+            i, jl, jh = _slab(t, planes, n1)
+            _prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+        t = s - 1
+        if lo <= t < hi and not (cut_lo and t == lo) and not (cut_hi and t == hi - 1):
+            i, jl, jh = _slab(t, planes, n1)
+            dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, True)
+        if s < hi:
+            i, jl, jh = _slab(s, planes, n1)
+            dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, True)
+    return dot
+
+
+@njit(**_popts)
+def grid_prolong_sweep_par(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, cuts):
+    """:func:`grid_prolong_sweep` (``colour=0``, no wrap along the slab axis)
+    on ``cuts.size - 1`` threads (``cuts`` as for
+    :func:`grid_sweep_restrict_par`); returns ``b . x``."""
+    n1 = x.shape[1]
+    planes = x.shape[0] > 1
+    m = x.shape[0] if planes else n1
+    nt = cuts.size - 1
+    dot = 0.0
+    for c in range(1, nt):
+        cut = cuts[c]
+        for t in range(cut - 2, cut + 2):
+            i, jl, jh = _slab(t, planes, n1)
+            _prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+        for t in range(cut, cut - 2, -1):
+            i, jl, jh = _slab(t, planes, n1)
+            dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, True)
+    part = np.zeros(nt)
+    for c in prange(nt):
+        part[c] = _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes,
+                             cuts[c], cuts[c + 1], m)
+    return dot + part.sum()
+
+
+@njit(**_popts)
+def grid_apply_par(p, q, d, g0, g1, g2, p0, p1, p2, nt):
+    """:func:`grid_apply` on ``nt`` threads (chunks of rows); returns ``p . q``."""
+    rows = p.shape[0] * p.shape[1]
+    part = np.zeros(nt)
+    for c in prange(nt):
+        part[c] = _apply_rows(p, q, d, g0, g1, g2, p0, p1, p2,
+                              (rows * c) // nt, (rows * (c + 1)) // nt)
+    return part.sum()
+
+
+@njit(**_popts)
+def update_xr_par(x, r, p, q, a, nt):
+    """:func:`update_xr` on ``nt`` threads."""
+    size = x.size
+    part = np.zeros(nt)
+    for c in prange(nt):
+        rr = 0.0
+        for n in range((size * c) // nt, (size * (c + 1)) // nt):
+            x[n] += a * p[n]
+            v = r[n] - a * q[n]
+            r[n] = v
+            rr += v * v
+        part[c] = rr
+    return part.sum()
+
+
+@njit(**_popts)
+def update_p_par(p, z, beta, nt):
+    """:func:`update_p` on ``nt`` threads."""
+    size = p.size
+    for c in prange(nt):
+        for n in range((size * c) // nt, (size * (c + 1)) // nt):
+            p[n] = z[n] + beta * p[n]

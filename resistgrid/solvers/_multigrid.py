@@ -36,6 +36,9 @@ STALL = 0.85
 #: V-cycle at the bottom of the W-cycle): as accurate here, and the small
 #: levels' per-call cost no longer doubles down the hierarchy.
 W_MIN = 1500
+#: Grid levels with fewer cells than this are swept on one thread: below it
+#: the threads' start-up costs more than half a sweep saves.
+PAR_MIN = 32_768
 
 
 def diagonal_and_leak(net: Network) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +138,25 @@ class GridLevel:
         self.agg = np.full(self.shape3, -1, dtype=np.int32)
         self.n = int(np.prod(self.shape3))
         self.n_unknowns = int(np.count_nonzero(unknown))
+        self._cuts: dict[int, np.ndarray | None] = {}
+
+    def cuts(self, workers: int) -> np.ndarray | None:
+        """Chunk bounds of the slabs for ``workers`` threads, or None where the
+        level is swept on one: a single worker, a small level, too few slabs,
+        red-black not a proper colouring, or a wrap along the slab axis."""
+        if workers <= 1 or self.n < PAR_MIN:
+            return None
+        if workers not in self._cuts:
+            planes = self.shape3[0] > 1
+            m = self.shape3[0] if planes else self.shape3[1]
+            wrap = self.per[0] if planes else self.per[1]
+            nt = min(workers, m // 8)
+            cuts = None
+            if nt > 1 and self.colour == 0 and not wrap:
+                cuts = np.array([(m * c // nt) // 2 * 2 for c in range(nt)] + [m],
+                                dtype=np.int64)
+            self._cuts[workers] = cuts
+        return self._cuts[workers]
 
     @classmethod
     def from_network(cls, net: Network) -> GridLevel:
@@ -252,7 +274,9 @@ class GridLevel:
     def vec(self) -> np.ndarray:
         return np.zeros(self.shape3)
 
-    def apply(self, p, q) -> float:
+    def apply(self, p, q, workers: int = 1) -> float:
+        if workers > 1 and self.n >= PAR_MIN:
+            return K.grid_apply_par(p, q, self.d, *self.g, *self.per, workers)
         return K.grid_apply(p, q, self.d, *self.g, *self.per)
 
     def sweep(self, x, b, forward: bool) -> None:
@@ -262,13 +286,22 @@ class GridLevel:
         else:
             self.prolong_sweep(x, b, np.zeros(max(self.n, 1)), 0.0)
 
-    def sweep_restrict(self, x, b, rc, zero=False) -> None:
+    def sweep_restrict(self, x, b, rc, zero=False, workers: int = 1) -> None:
         """A forward sweep (from ``x = 0`` if ``zero``), then ``rc = P^T (b - A x)``."""
+        cuts = self.cuts(workers)
+        if cuts is not None:
+            K.grid_sweep_restrict_par(x, b, self.w, self.d, *self.g, *self.per, self.agg,
+                                      rc.reshape(-1), zero, cuts)
+            return
         K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg,
                               rc.reshape(-1), self.colour, zero)
 
-    def prolong_sweep(self, x, b, ec, alpha) -> float:
+    def prolong_sweep(self, x, b, ec, alpha, workers: int = 1) -> float:
         """``x += alpha P ec`` and a backward sweep; returns ``b . x``."""
+        cuts = self.cuts(workers)
+        if cuts is not None:
+            return K.grid_prolong_sweep_par(x, b, self.w, *self.g, *self.per, self.agg,
+                                            ec.reshape(-1), alpha, cuts)
         return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg,
                                     ec.reshape(-1), alpha, self.colour)
 
@@ -314,19 +347,19 @@ class GraphLevel:
     def vec(self) -> np.ndarray:
         return np.zeros(self.n)
 
-    def apply(self, p, q) -> float:
+    def apply(self, p, q, workers: int = 1) -> float:
         return K.csr_apply(self.indptr, self.indices, self.data, self.d, p, q)
 
     def sweep(self, x, b, forward: bool) -> None:
         K.csr_sweep(self.indptr, self.indices, self.data, self.w, x, b, forward)
 
-    def sweep_restrict(self, x, b, rc, zero=False) -> None:
+    def sweep_restrict(self, x, b, rc, zero=False, workers: int = 1) -> None:
         if zero:
             x[...] = 0.0
         K.csr_sweep_restrict(self.indptr, self.indices, self.data, self.w, self.d, x, b,
                              self.agg, rc.reshape(-1))
 
-    def prolong_sweep(self, x, b, ec, alpha) -> float:
+    def prolong_sweep(self, x, b, ec, alpha, workers: int = 1) -> float:
         """``x += alpha P ec`` and a backward sweep; returns ``b . x``."""
         K.csr_prolong_sweep(self.indptr, self.indices, self.data, self.w, x, b, self.agg,
                             ec.reshape(-1), alpha)
@@ -488,34 +521,38 @@ class Hierarchy:
             return 1
         return self.gamma
 
-    def _cycle(self, lev: int, x: np.ndarray, b: np.ndarray) -> None:
+    def _cycle(self, lev: int, x: np.ndarray, b: np.ndarray, workers: int) -> None:
         """One cycle on graph level ``lev`` for ``A x = b``, from the current ``x``."""
         if lev == len(self.levels) - 1:
             self._inverse(b, x)
             return
         L = self.levels[lev]
         ec, rc = self._work[lev + 1]
-        L.sweep_restrict(x, b, rc)
+        L.sweep_restrict(x, b, rc, workers=workers)
         ec[:] = 0.0
         visits = self._visits(lev + 1)
         for _ in range(visits):
-            self._cycle(lev + 1, ec, rc)
-        L.prolong_sweep(x, b, ec, self.alpha_coarse)
+            self._cycle(lev + 1, ec, rc, workers)
+        L.prolong_sweep(x, b, ec, self.alpha_coarse, workers=workers)
 
-    def precondition(self, r: np.ndarray, z: np.ndarray) -> float:
-        """``z = B r`` (one symmetric cycle from zero); returns ``r . z``."""
+    def precondition(self, r: np.ndarray, z: np.ndarray, *, workers: int = 1) -> float:
+        """``z = B r`` (one symmetric cycle from zero); returns ``r . z``.
+
+        ``workers`` threads sweep the grid levels that are large enough; the
+        result is the same as on one (up to the order of the sums).
+        """
         F = self.fine
         if not self.levels:  # a tiny system: solved exactly
             z[...] = 0.0
             self._inverse(r, z)
             return float(np.vdot(r, z))
         ec, rc = self._work[0]
-        F.sweep_restrict(z, r, rc, zero=True)
+        F.sweep_restrict(z, r, rc, zero=True, workers=workers)
         ec[:] = 0.0
         visits = self._visits(0)
         for _ in range(visits):
-            self._cycle(0, ec, rc)
-        return F.prolong_sweep(z, r, ec, self.alpha)
+            self._cycle(0, ec, rc, workers)
+        return F.prolong_sweep(z, r, ec, self.alpha, workers=workers)
 
 
 def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
@@ -563,6 +600,7 @@ def solve_multigrid(
     maxiter: int | None,
     x0: np.ndarray | None = None,
     floor: float | None = None,
+    workers: int = 1,
 ) -> tuple[np.ndarray, dict]:
     """Multigrid-preconditioned conjugate gradients for the reduced system.
 
@@ -580,6 +618,10 @@ def solve_multigrid(
         Keep iterating past ``tol`` towards this smaller relative residual
         while it still falls (by half over three iterations); stop without
         a warning where rounding stops it first.
+    workers : int, keyword-only
+        Threads for the grid levels of at least ``PAR_MIN`` cells (the
+        sweeps, the operator and the CG updates); the iterates are the same
+        as on one thread up to the order of the sums.
 
     Returns
     -------
@@ -617,12 +659,24 @@ def solve_multigrid(
     if x0 is None:  # y = 0: the residual is b
         np.copyto(r, b)
     else:
-        F.apply(y, q)
+        F.apply(y, q, workers)
         np.subtract(b, q, out=r)
     rn = float(np.linalg.norm(r))
     history = [rn / norm]
     yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
     it = 0
+    threaded = workers > 1 and yf.size >= PAR_MIN
+
+    def update_xr(a):
+        if threaded:
+            return K.update_xr_par(yf, rf, pf, qf, a, workers)
+        return K.update_xr(yf, rf, pf, qf, a)
+
+    def update_p(beta):
+        if threaded:
+            K.update_p_par(pf, zf, beta, workers)
+        else:
+            K.update_p(pf, zf, beta)
 
     def stalled():  # past tol, and the last three iterations did not halve it
         return rn <= target and len(history) > 3 and rn > 0.5 * history[-4] * norm
@@ -630,22 +684,22 @@ def solve_multigrid(
     for _restart in range(4):
         if rn <= goal or it >= maxiter or stalled():
             break
-        rz = h.precondition(r, z)
+        rz = h.precondition(r, z, workers=workers)
         p[...] = z
         while it < maxiter:
-            pq = F.apply(p, q)
+            pq = F.apply(p, q, workers)
             if not pq > 0:
                 break
-            rn = float(np.sqrt(K.update_xr(yf, rf, pf, qf, rz / pq)))
+            rn = float(np.sqrt(update_xr(rz / pq)))
             it += 1
             history.append(rn / norm)
             if rn <= goal or stalled():
                 break
-            rz_new = h.precondition(r, z)
-            K.update_p(pf, zf, rz_new / rz)
+            rz_new = h.precondition(r, z, workers=workers)
+            update_p(rz_new / rz)
             rz = rz_new
         # the recursive residual can drift from the true one at tight tolerances
-        F.apply(y, q)
+        F.apply(y, q, workers)
         np.subtract(b, q, out=r)
         rn = float(np.linalg.norm(r))
         history[-1] = rn / norm

@@ -1,0 +1,155 @@
+"""The multigrid on several threads: the same iterates as on one."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import resistgrid as rg
+from resistgrid.exceptions import GridError
+from resistgrid.solvers import _kernels as K
+from resistgrid.solvers import _multigrid as M
+from resistgrid.solvers import solve_network
+
+
+def _grid(shape, seed, *, fraction=0.2, periodic=False, conductance=False):
+    rng = np.random.default_rng(seed)
+    lab = np.where(rng.random(shape) < fraction, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    lab.reshape(-1)[rng.integers(lab.size)] = rg.GOAL
+    grid = rg.Grid(lab, periodic=periodic)
+    if conductance:
+        cond = [rng.lognormal(0.0, 0.7, size=grid.pair_shape(a)) for a in range(grid.ndim)]
+        grid = grid.replace(conductance=cond)
+    return grid
+
+
+def _fine(grid, bc):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.exceptions.FlatFieldWarning)
+        net = rg.build_network(grid, bc=bc)
+    h = M.Hierarchy(net)
+    return net, h
+
+
+def _cuts(m, sizes):
+    """Chunk bounds from chunk sizes (each even, the last takes the rest)."""
+    cuts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    return np.append(cuts[cuts < m], m)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    dims=st.sampled_from([(2, 24, 48), (2, 41, 19), (3, 20, 7), (3, 17, 9)]),
+    chunk=st.lists(st.sampled_from([4, 6, 8, 10]), min_size=1, max_size=4),
+    bc=st.sampled_from(["dirichlet", "neumann"]),
+    zero=st.booleans(),
+    seed=st.integers(0, 10_000),
+)
+def test_threaded_sweeps_give_the_single_thread_iterates(dims, chunk, bc, zero, seed):
+    ndim, m, n = dims
+    shape = (m, n) if ndim == 2 else (m, n, n)
+    _, h = _fine(_grid(shape, seed, conductance=seed % 2 == 0), bc)
+    F = h.fine
+    if not h.levels or F.colour != 0:
+        return
+    m3 = F.shape3[0] if F.shape3[0] > 1 else F.shape3[1]
+    cuts = _cuts(m3, chunk)
+    if cuts.size < 3 or np.diff(cuts).min() < 4:
+        return
+    rng = np.random.default_rng(seed)
+    b = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    x0 = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    nc = h._work[0][1].size
+    e = rng.standard_normal(nc)
+    x1, x2 = x0.copy(), x0.copy()
+    r1, r2 = np.zeros(nc), np.zeros(nc)
+    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.agg, r1, 0, zero)
+    K.grid_sweep_restrict_par(x2, b, F.w, F.d, *F.g, *F.per, F.agg, r2, zero, cuts)
+    np.testing.assert_array_equal(x2, x1)
+    np.testing.assert_allclose(r2, r1, rtol=1e-13, atol=1e-13 * np.abs(r1).max())
+    d1 = K.grid_prolong_sweep(x1, b, F.w, *F.g, *F.per, F.agg, e, 1.5, 0)
+    d2 = K.grid_prolong_sweep_par(x2, b, F.w, *F.g, *F.per, F.agg, e, 1.5, cuts)
+    np.testing.assert_array_equal(x2, x1)
+    assert d2 == pytest.approx(d1, rel=1e-12, abs=1e-12)
+    q1, q2 = np.empty_like(x1), np.empty_like(x1)
+    a1 = K.grid_apply(x1, q1, F.d, *F.g, *F.per)
+    a2 = K.grid_apply_par(x1, q2, F.d, *F.g, *F.per, cuts.size - 1)
+    np.testing.assert_array_equal(q2, q1)
+    assert a2 == pytest.approx(a1, rel=1e-12, abs=1e-12)
+
+
+def test_threaded_cg_updates_match():
+    rng = np.random.default_rng(3)
+    x, r, p, q, z = (rng.standard_normal(1001) for _ in range(5))
+    x2, r2, p2 = x.copy(), r.copy(), p.copy()
+    rr1 = K.update_xr(x, r, p, q, 0.3)
+    rr2 = K.update_xr_par(x2, r2, p2, q, 0.3, 3)
+    np.testing.assert_array_equal(x2, x)
+    np.testing.assert_array_equal(r2, r)
+    assert rr2 == pytest.approx(rr1, rel=1e-13)
+    K.update_p(p, z, 0.7)
+    K.update_p_par(p2, z, 0.7, 3)
+    np.testing.assert_array_equal(p2, p)
+
+
+def test_cuts_are_even_and_skip_what_cannot_be_threaded(monkeypatch):
+    monkeypatch.setattr(M, "PAR_MIN", 64)
+    _, h = _fine(_grid((50, 40), 1), "dirichlet")
+    cuts = h.fine.cuts(2)
+    assert cuts.tolist() == [0, 24, 50]  # the slabs of a 2-D grid are its rows
+    assert h.fine.cuts(3).tolist() == [0, 16, 32, 50]
+    assert h.fine.cuts(1) is None
+    _, h = _fine(_grid((50, 40), 1, periodic=(False, True)), "dirichlet")
+    assert h.fine.cuts(2).tolist() == [0, 24, 50]
+    # a wrap along the slab axis, an improper colouring, too few slabs: one thread
+    _, h = _fine(_grid((50, 40), 1, periodic=(True, False)), "dirichlet")
+    assert h.fine.cuts(2) is None
+    _, h = _fine(_grid((50, 41), 1, periodic=(False, True)), "dirichlet")
+    assert h.fine.colour == -1 and h.fine.cuts(2) is None
+    _, h = _fine(_grid((12, 200), 1), "dirichlet")
+    assert h.fine.cuts(2) is None
+    monkeypatch.setattr(M, "PAR_MIN", 10**9)
+    _, h = _fine(_grid((50, 40), 1), "dirichlet")
+    assert h.fine.cuts(2) is None
+
+
+@pytest.mark.parametrize(
+    ("shape", "periodic", "bc"),
+    [((96, 80), False, "dirichlet"), ((96, 80), False, "neumann"),
+     ((64, 66), (True, False), "dirichlet"), ((64, 66), (False, True), "dirichlet"),
+     ((33, 64), True, "neumann"),
+     ((40, 24, 18), False, "dirichlet"), ((40, 24, 18), (False, True, False), "neumann")],
+)
+def test_threaded_solve_agrees_with_one_thread_and_direct(monkeypatch, shape, periodic, bc):
+    monkeypatch.setattr(M, "PAR_MIN", 256)
+    grid = _grid(shape, 11, periodic=periodic)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.exceptions.FlatFieldWarning)
+        net = rg.build_network(grid, bc=bc)
+        one, _, i1 = solve_network(net, method="multigrid", tol=1e-12, workers=1)
+        two, _, i2 = solve_network(net, method="multigrid", tol=1e-12, workers=2)
+        ref, _, _ = solve_network(net, method="direct")
+    assert abs(i1["iterations"] - i2["iterations"]) <= 1
+    np.testing.assert_allclose(two, one, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(two, ref, rtol=0, atol=1e-8)
+
+
+def test_solve_passes_workers_through():
+    g = rg.gallery.boxes((200, 200), seed=2)
+    f1 = rg.solve(g, method="multigrid", workers=1)
+    f2 = rg.solve(g, method="multigrid", workers=2)
+    np.testing.assert_allclose(f2.phi, f1.phi, rtol=0, atol=1e-12)
+    fk = rg.solve(g, method="multigrid", k=0.5, workers=2)
+    assert np.isfinite(fk.phi).all()
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, "2", True])
+def test_workers_must_be_a_positive_integer(bad):
+    g = rg.gallery.boxes((16, 16))
+    with pytest.raises(GridError, match="workers must be a positive integer or None"):
+        rg.solve(g, method="multigrid", workers=bad)
+    assert issubclass(GridError, ValueError)
