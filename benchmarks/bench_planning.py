@@ -109,8 +109,9 @@ def precision_row(name, grid, *, sample, rng):
 
 def _warm_up():
     """First calls outside the timing: scipy's SuperLU, numba loading its
-    cached kernels (about 0.1 s per process) and the robust solve."""
-    g = rg.gallery.boxes((48, 48))
+    cached kernels (about 0.1 s per process; the multigrid's threaded ones
+    serve levels of 32,768 cells and more) and the robust solve."""
+    g = rg.gallery.boxes((192, 192))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for method in ("direct", "multigrid", "auto"):

@@ -117,10 +117,12 @@ def _warm_up(job: dict, grid: rg.Grid, method: str, bc: str) -> None:
     costs too; the table times every solve after the first."""
     from resistgrid.solvers import solve_network
 
-    small = rg.gallery.boxes((48, 48) if grid.ndim == 2 else (12,) * grid.ndim)
+    use = {"spsolve": "direct", "resolve": "multigrid"}.get(method, method)
+    # the multigrid's threaded kernels serve levels of 32,768 cells and more
+    side = {2: 192, 3: 34} if use == "multigrid" else {2: 48, 3: 12}
+    small = rg.gallery.boxes((side.get(grid.ndim, 12),) * grid.ndim)
     if any(grid.periodic):
         small = small.replace(periodic=True)
-    use = {"spsolve": "direct", "resolve": "multigrid"}.get(method, method)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         solve_network(rg.build_network(small, bc=bc), method=use, tol=job["tol"], maxiter=20,

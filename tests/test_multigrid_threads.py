@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import resistgrid as rg
+from resistgrid._validation import check_workers
 from resistgrid.exceptions import GridError
 from resistgrid.solvers import _kernels as K
 from resistgrid.solvers import _multigrid as M
@@ -153,3 +154,58 @@ def test_workers_must_be_a_positive_integer(bad):
     with pytest.raises(GridError, match="workers must be a positive integer or None"):
         rg.solve(g, method="multigrid", workers=bad)
     assert issubclass(GridError, ValueError)
+
+
+def _boxes_network(seed):
+    return rg.build_network(rg.gallery.boxes((256, 256), seed=seed))
+
+
+def test_info_reports_the_threads_used():
+    _, _, info = solve_network(_boxes_network(1), method="multigrid", workers=1)
+    assert info["workers"] == 1
+    _, _, info = solve_network(_boxes_network(1), method="multigrid", workers=2)
+    assert info["workers"] == min(2, check_workers(None))
+
+
+def test_concurrent_threaded_solves_agree():
+    """Python threads solving at once: one runs threaded, the others on one
+    thread, and every result is the single-thread one."""
+    import threading
+
+    nets = [_boxes_network(s) for s in range(3)]
+    ref = [solve_network(_boxes_network(s), method="multigrid", workers=1)[0] for s in range(3)]
+    out = [None] * 3
+
+    def run(i):
+        out[i] = solve_network(nets[i], method="multigrid", workers=2)
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for (phi, _, _), r in zip(out, ref):
+        np.testing.assert_allclose(phi, r, rtol=0, atol=1e-12)
+    assert not M._THREADED.locked()
+
+
+def _child_solve(queue):
+    phi, _, info = solve_network(_boxes_network(5), method="multigrid", workers=2)
+    queue.put((info["workers"], float(phi.sum())))
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_forked_child_solves_on_one_thread():
+    import multiprocessing as mp
+
+    solve_network(_boxes_network(5), method="multigrid", workers=2)  # threads used here first
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_child_solve, args=(queue,))
+    proc.start()
+    workers, total = queue.get(timeout=120)
+    proc.join(timeout=60)
+    assert proc.exitcode == 0
+    ref, _, _ = solve_network(_boxes_network(5), method="multigrid", workers=1)
+    assert workers == 1
+    assert total == pytest.approx(float(ref.sum()), rel=1e-13)

@@ -25,6 +25,10 @@ backward sweep.  The stencil is written out inside each loop (numba would
 otherwise pay a call with reference counting per cell), the end cells of a
 row included: one inlined helper for those made the 1024^2 solve about 10 %
 slower.
+
+The ``*_par`` kernels run the same updates on several threads (numba
+``prange`` over chunks of slabs), for the grid levels large enough to pay for
+starting them; see the comment above :func:`grid_sweep_restrict_par`.
 """
 
 from __future__ import annotations

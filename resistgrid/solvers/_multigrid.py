@@ -11,10 +11,18 @@ obstacles, the wall rail) stay Dirichlet data on every level, through the
 leak.  The cycle -- a forward red-black Gauss-Seidel sweep, the coarse
 correction, the reverse sweep -- is symmetric positive definite and
 preconditions conjugate gradients.
+
+With ``workers > 1`` the grid levels of at least ``PAR_MIN`` cells are swept,
+and the finest level's operator and CG updates run, on that many threads;
+the sweeps are the same red-black updates in another order within each
+colour, so the iterates do not change (the sums of the CG coefficients and of
+the restriction do, at the last bit).
 """
 
 from __future__ import annotations
 
+import os
+import threading
 import warnings
 
 import numpy as np
@@ -593,6 +601,25 @@ def _fine_vectors(net: Network, h: Hierarchy, x0, shift: float):
     return b, y, leak
 
 
+#: Held by the one solve at a time that runs threaded kernels; a solve that
+#: finds it taken (another Python thread's) runs on one thread instead, so
+#: no two parallel regions are ever launched at once (which numba's
+#: ``workqueue`` threading layer does not allow).
+_THREADED = threading.Lock()
+_FORKED = False
+
+
+def _after_fork_in_child() -> None:
+    # GNU OpenMP (numba's ``omp`` layer) cannot run parallel regions in a
+    # process forked from one that has: a forked child solves on one thread.
+    global _FORKED
+    _FORKED = True
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def solve_multigrid(
     net: Network,
     *,
@@ -621,7 +648,9 @@ def solve_multigrid(
     workers : int, keyword-only
         Threads for the grid levels of at least ``PAR_MIN`` cells (the
         sweeps, the operator and the CG updates); the iterates are the same
-        as on one thread up to the order of the sums.
+        as on one thread up to the order of the sums.  One thread is used in
+        a forked child process, and while another Python thread runs a
+        threaded solve.
 
     Returns
     -------
@@ -630,7 +659,8 @@ def solve_multigrid(
         the high rail).
     info : dict
         ``iterations``, ``history`` (relative residual per iteration),
-        ``converged``, ``levels`` (the hierarchy's sizes).
+        ``converged``, ``levels`` (the hierarchy's sizes), ``workers`` (the
+        threads used).
 
     Notes
     -----
@@ -640,6 +670,16 @@ def solve_multigrid(
     :math:`b`), and the iterate's rounding is relative to the small
     :math:`|y|` there.
     """
+    if workers > 1 and not _FORKED and _THREADED.acquire(blocking=False):
+        try:
+            return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=workers)
+        finally:
+            _THREADED.release()
+    return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=1)
+
+
+def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.ndarray, dict]:
+    """:func:`solve_multigrid` on exactly ``workers`` threads."""
     h = build_hierarchy(net)
     shift = float(net.high)
     b, y, leak = _fine_vectors(net, h, x0, shift)
@@ -709,7 +749,7 @@ def solve_multigrid(
             f"multigrid stopped after {it} iterations at relative residual "
             f"{rn / norm:.3g} > tol={tol:.3g}",
             ConvergenceWarning,
-            stacklevel=3,
+            stacklevel=4,
         )
     if h.structured:  # y is 0 away from the unknowns
         phi = y.reshape(net.shape)
@@ -723,5 +763,6 @@ def solve_multigrid(
         "history": history,
         "converged": converged,
         "levels": h.sizes,
+        "workers": workers,
     }
     return phi, info
