@@ -333,3 +333,47 @@ def test_random_grids_agree_with_direct(shape, periodic, bc, wall, seed):
     ref = _direct(net) if net.n_unknowns else net.lift(np.zeros(0))
     phi, _, _ = rg.solvers.solve_network(net, method="multigrid", tol=1e-13)
     assert np.abs(phi - ref).max() <= 1e-8
+
+
+def _framed(shape, margin, *, periodic=False, seed=0):
+    """Random obstacles inside a thick frame of obstacles (a map's margins)."""
+    rng = np.random.default_rng(seed)
+    lab = np.full(shape, rg.OBSTACLE, np.int8)
+    inner = tuple(slice(m, n - m) for n, m in zip(shape, margin))
+    sub = np.where(rng.random(lab[inner].shape) < 0.2, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    sub.reshape(-1)[5] = rg.GOAL
+    lab[inner] = sub
+    return rg.Grid(lab, periodic=periodic)
+
+
+@pytest.mark.parametrize(
+    ("shape", "margin", "periodic", "bc", "wall"),
+    [((120, 90), (30, 20), False, "dirichlet", "fixed"),
+     ((120, 90), (30, 0), False, "neumann", "open"),
+     ((120, 90), (0, 20), False, "dirichlet", "fixed"),
+     ((40, 50, 30), (10, 5, 8), False, "dirichlet", "fixed"),
+     ((64, 90), (0, 25), (True, False), "dirichlet", "fixed"),
+     ((64, 90), (20, 25), (True, False), "neumann", "fixed")],
+)
+def test_cropped_finest_level_agrees_with_direct(shape, margin, periodic, bc, wall):
+    grid = _framed(shape, margin, periodic=periodic)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.exceptions.FlatFieldWarning)
+        ref = rg.solve(grid, bc=bc, wall=wall, method="direct").phi
+        f = rg.solve(grid, bc=bc, wall=wall, method="multigrid", tol=1e-12)
+        warm = rg.solve(grid, bc=bc, wall=wall, method="multigrid", tol=1e-12,
+                        x0=ref + 1e-3 * np.sin(np.arange(ref.size)).reshape(ref.shape))
+    fine = M.build_hierarchy(f.network).fine
+    assert fine.n < 0.9 * f.network.size  # the frame was cut away ...
+    for a3, n in enumerate(fine.shape3):  # ... but not along periodic axes
+        if fine.per[a3]:
+            assert n == M._shape3(shape)[a3]
+    np.testing.assert_allclose(f.phi, ref, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(warm.phi, ref, rtol=0, atol=1e-9)
+    assert f.phi[grid.labels == rg.OBSTACLE].tolist() == ref[grid.labels == rg.OBSTACLE].tolist()
+
+
+def test_crop_keeps_the_full_grid_when_it_would_save_little():
+    net = rg.build_network(rg.gallery.boxes((64, 64)))
+    fine = M.build_hierarchy(net).fine
+    assert fine.n == net.size and fine.box == (slice(0, 1), slice(0, 64), slice(0, 64))

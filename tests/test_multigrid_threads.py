@@ -209,3 +209,20 @@ def test_forked_child_solves_on_one_thread():
     ref, _, _ = solve_network(_boxes_network(5), method="multigrid", workers=1)
     assert workers == 1
     assert total == pytest.approx(float(ref.sum()), rel=1e-13)
+
+
+def test_threaded_solve_on_a_cropped_finest_level(monkeypatch):
+    monkeypatch.setattr(M, "PAR_MIN", 256)
+    rng = np.random.default_rng(8)
+    lab = np.full((160, 120), rg.OBSTACLE, np.int8)
+    inner = np.where(rng.random((100, 70)) < 0.2, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    inner[50, 35] = rg.GOAL
+    lab[30:130, 25:95] = inner
+    net = rg.build_network(rg.Grid(lab))
+    two, _, _ = solve_network(net, method="multigrid", tol=1e-12, workers=2)
+    assert M.build_hierarchy(net).fine.shape3 == (1, 102, 72)
+    one, _, _ = solve_network(rg.build_network(rg.Grid(lab)), method="multigrid", tol=1e-12,
+                              workers=1)
+    ref, _, _ = solve_network(rg.build_network(rg.Grid(lab)), method="direct")
+    np.testing.assert_allclose(two, one, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(two, ref, rtol=0, atol=1e-8)

@@ -1,7 +1,8 @@
 """Matrix-free aggregation multigrid for the grid's Kirchhoff equations.
 
 The finest level works directly on the network's per-axis pair conductances
-(``net.g``): no matrix is assembled.  Coarse levels aggregate the unknowns by
+(``net.g``), cut down to the box that holds the unknowns (a map's margins of
+unknown space cost nothing): no matrix is assembled.  Coarse levels aggregate the unknowns by
 blocks of 2^d cells *and connectivity* (one aggregate per connected piece of
 a block, so walls and open edges are respected) and carry the Galerkin
 coarse network: the conductance between two aggregates is the sum of the
@@ -147,6 +148,9 @@ class GridLevel:
         self.n = int(np.prod(self.shape3))
         self.n_unknowns = int(np.count_nonzero(unknown))
         self._cuts: dict[int, np.ndarray | None] = {}
+        #: Where this level's cells sit in the network's cell array seen as
+        #: 3-D (a box of it for a cropped finest level).
+        self.box = tuple(slice(0, n) for n in self.shape3)
 
     def cuts(self, workers: int) -> np.ndarray | None:
         """Chunk bounds of the slabs for ``workers`` threads, or None where the
@@ -175,6 +179,32 @@ class GridLevel:
         K.grid_setup(unknown, *gs, *per, d, leak)
         _add_walls(net, d.reshape(net.shape), leak.reshape(net.shape))
         return cls(gs, per, unknown, d, leak)
+
+    def cropped(self) -> GridLevel:
+        """This level on the smallest box that holds every unknown and its
+        neighbours (whole periodic axes), or itself where that box is not
+        at least 10 % smaller.  The cells cut away are not unknowns and hold
+        no conductance to any: a map's margins of unknown space, say."""
+        box = []
+        for a3, (n, p) in enumerate(zip(self.shape3, self.per)):
+            hit = np.flatnonzero(self.unknown.any(axis=tuple(b for b in range(3) if b != a3)))
+            if p or hit.size == 0:
+                box.append(slice(0, n))
+            else:
+                box.append(slice(max(int(hit[0]) - 1, 0), min(int(hit[-1]) + 2, n)))
+        box = tuple(box)
+        if np.prod([s.stop - s.start for s in box]) > 0.9 * self.n:
+            return self
+        g = []
+        for a3, ga in enumerate(self.g):
+            cut = list(box)
+            if not self.per[a3]:  # pairs i <-> i + 1 of the box's cells
+                cut[a3] = slice(box[a3].start, max(box[a3].stop - 1, box[a3].start))
+            g.append(np.ascontiguousarray(ga[tuple(cut)]))
+        level = GridLevel(g, self.per, np.ascontiguousarray(self.unknown[box]),
+                          np.ascontiguousarray(self.d[box]), np.ascontiguousarray(self.leak[box]))
+        level.box = box
+        return level
 
     def _unknown_pairs(self, a3: int) -> np.ndarray:
         """Pair conductances along axis ``a3`` where both cells are unknowns."""
@@ -416,7 +446,9 @@ class Hierarchy:
         The coarse levels, finest first: grids while plain 2^d blocks serve,
         graphs from the first level whose blocks split across an open edge.
     sizes : list of int
-        Cells of the finest level, then unknowns of each coarse level.
+        Cells of the finest level (the box of the grid that holds the
+        unknowns, see :meth:`GridLevel.cropped`), then unknowns of each
+        coarse level.
 
     Notes
     -----
@@ -463,7 +495,7 @@ class Hierarchy:
         self.alpha_coarse = float(alpha_coarse)
         self.gamma = int(gamma)
         self.structured = net.ndim <= 3
-        fine = GridLevel.from_network(net) if self.structured else _graph_fine(net)
+        fine = GridLevel.from_network(net).cropped() if self.structured else _graph_fine(net)
         # Splits of blocks only matter across open edges: where every edge of
         # the unknowns conducts, the pieces of a split block are each tied to
         # the fixed nodes between them, and plain blocks serve as well.
@@ -575,23 +607,30 @@ def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
     return h
 
 
+def _shape3(shape) -> tuple[int, int, int]:
+    """The 3-D view of a grid shape of at most three axes (leading 1s)."""
+    return (1,) * (3 - len(shape)) + tuple(int(n) for n in shape)
+
+
 def _fine_vectors(net: Network, h: Hierarchy, x0, shift: float):
     """Right-hand side, start vector and leak in the fine level's layout, for
     the unknowns ``y = phi - shift``."""
     unk = net.unknown
     F = h.fine
     if h.structured:
+        shape3 = _shape3(net.shape)
+        box = F.box
         b = np.empty(F.shape3)
-        K.grid_fixed_rhs(F.unknown, net.fixed.reshape(F.shape3),
-                         np.ascontiguousarray(net.v_fixed, dtype=np.float64).reshape(F.shape3),
-                         shift, *F.g, *F.per, b)
+        fixed = np.ascontiguousarray(net.fixed.reshape(shape3)[box])
+        vf = np.ascontiguousarray(np.asarray(net.v_fixed, dtype=np.float64).reshape(shape3)[box])
+        K.grid_fixed_rhs(F.unknown, fixed, vf, shift, *F.g, *F.per, b)
         if net.v_wall != shift:
             wall = np.zeros(net.shape)
             _add_walls(net, wall, np.zeros(net.shape))
-            b += (wall * (net.v_wall - shift)).reshape(F.shape3)
+            b += (wall * (net.v_wall - shift)).reshape(shape3)[box]
         y = F.vec()
         if x0 is not None:
-            y.reshape(net.shape)[unk] = x0[unk] - shift
+            np.subtract(x0.reshape(shape3)[box], shift, out=y, where=F.unknown)
         leak = F.leak
     else:
         _, bphi = net.reduced_system()
@@ -751,9 +790,12 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.n
             ConvergenceWarning,
             stacklevel=4,
         )
-    if h.structured:  # y is 0 away from the unknowns
+    if h.structured and F.n == net.size:  # y is 0 away from the unknowns
         phi = y.reshape(net.shape)
         phi += shift
+    elif h.structured:
+        phi = np.full(net.shape, shift)
+        phi.reshape(_shape3(net.shape))[F.box] += y
     else:
         phi = np.full(net.shape, shift)
         phi[net.unknown] += y
