@@ -38,10 +38,12 @@ def _random_grid(shape, seed, *, periodic=False, fraction=0.2, source=False, con
 GRIDS = {
     "2d": lambda: _random_grid((17, 12), 1),
     "2d-periodic-odd": lambda: _random_grid((9, 13), 2, periodic=True),
+    "2d-periodic-even": lambda: _random_grid((10, 12), 8, periodic=True),
     "2d-periodic-short": lambda: _random_grid((2, 7), 3, periodic=(True, False)),
     "2d-length-one-periodic": lambda: _random_grid((1, 9), 4, periodic=True),
     "3d": lambda: _random_grid((6, 5, 7), 5, conductance=True),
     "3d-periodic-mixed": lambda: _random_grid((3, 6, 5), 6, periodic=(True, False, True)),
+    "3d-periodic-even": lambda: _random_grid((6, 4, 8), 9, periodic=(True, False, True)),
     "4d": lambda: _random_grid((4, 3, 5, 4), 7, periodic=(False, True, False, False)),
 }
 BCS = ("dirichlet", "neumann")

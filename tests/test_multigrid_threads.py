@@ -44,16 +44,19 @@ def _cuts(m, sizes):
 
 @settings(max_examples=40, deadline=None)
 @given(
-    dims=st.sampled_from([(2, 24, 48), (2, 41, 19), (3, 20, 7), (3, 17, 9)]),
+    dims=st.sampled_from([(2, 24, 48), (2, 41, 19), (2, 30, 17), (3, 20, 7), (3, 17, 9),
+                          (3, 22, 6)]),
     chunk=st.lists(st.sampled_from([4, 6, 8, 10]), min_size=1, max_size=4),
     bc=st.sampled_from(["dirichlet", "neumann"]),
+    wrap=st.booleans(),
     zero=st.booleans(),
     seed=st.integers(0, 10_000),
 )
-def test_threaded_sweeps_give_the_single_thread_iterates(dims, chunk, bc, zero, seed):
+def test_threaded_sweeps_give_the_single_thread_iterates(dims, chunk, bc, wrap, zero, seed):
     ndim, m, n = dims
     shape = (m, n) if ndim == 2 else (m, n, n)
-    _, h = _fine(_grid(shape, seed, conductance=seed % 2 == 0), bc)
+    periodic = (wrap,) + (False,) * (ndim - 1)  # grid axis 0 is the slab axis
+    _, h = _fine(_grid(shape, seed, periodic=periodic, conductance=seed % 2 == 0), bc)
     F = h.fine
     if not h.levels or F.colour != 0:
         return
@@ -104,11 +107,10 @@ def test_cuts_are_even_and_skip_what_cannot_be_threaded(monkeypatch):
     assert cuts.tolist() == [0, 24, 50]  # the slabs of a 2-D grid are its rows
     assert h.fine.cuts(3).tolist() == [0, 16, 32, 50]
     assert h.fine.cuts(1) is None
-    _, h = _fine(_grid((50, 40), 1, periodic=(False, True)), "dirichlet")
-    assert h.fine.cuts(2).tolist() == [0, 24, 50]
-    # a wrap along the slab axis, an improper colouring, too few slabs: one thread
-    _, h = _fine(_grid((50, 40), 1, periodic=(True, False)), "dirichlet")
-    assert h.fine.cuts(2) is None
+    for periodic in ((False, True), (True, False), True):  # even periodic axes
+        _, h = _fine(_grid((50, 40), 1, periodic=periodic), "dirichlet")
+        assert h.fine.cuts(2).tolist() == [0, 24, 50]
+    # an improper colouring (an odd periodic axis), too few slabs: one thread
     _, h = _fine(_grid((50, 41), 1, periodic=(False, True)), "dirichlet")
     assert h.fine.colour == -1 and h.fine.cuts(2) is None
     _, h = _fine(_grid((12, 200), 1), "dirichlet")
@@ -226,3 +228,32 @@ def test_threaded_solve_on_a_cropped_finest_level(monkeypatch):
     ref, _, _ = solve_network(rg.build_network(rg.Grid(lab)), method="direct")
     np.testing.assert_allclose(two, one, rtol=0, atol=1e-11)
     np.testing.assert_allclose(two, ref, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize(("shape", "periodic"), [((24, 48), (True, False)),
+                                                 ((10, 6, 8), (True, False, True))])
+def test_a_sweep_is_every_red_cell_then_every_black_one(shape, periodic):
+    """Also across the wrap of a periodic slab axis, where the fused sweep
+    updates the last plane's red cells first."""
+    _, h = _fine(_grid(shape, 3, periodic=periodic), "dirichlet")
+    F = h.fine
+    assert F.colour == 0 and (F.per[0] if F.shape3[0] > 1 else F.per[1])
+    rng = np.random.default_rng(3)
+    b = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    x0 = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    x1, ref = x0.copy(), x0.copy()
+    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.agg, np.zeros(F.n), 0, False)
+    n0, n1 = F.shape3[:2]
+    for c in (0, 1):  # the unfused reference, row by row
+        for i in range(n0):
+            for j in range(n1):
+                K._rows(ref, b, F.w, *F.g, *F.per, i, j, j + 1, c, False)
+    np.testing.assert_array_equal(x1, ref)
+    # and the backward sweep is its exact reverse: black cells, then red ones
+    x2, ref2 = x0.copy(), x0.copy()
+    K.grid_prolong_sweep(x2, b, F.w, *F.g, *F.per, F.agg, np.zeros(F.n), 0.0, 0)
+    for c in (1, 0):
+        for i in range(n0 - 1, -1, -1):
+            for j in range(n1 - 1, -1, -1):
+                K._rows(ref2, b, F.w, *F.g, *F.per, i, j, j + 1, c, True)
+    np.testing.assert_array_equal(x2, ref2)

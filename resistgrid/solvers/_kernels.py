@@ -568,24 +568,33 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zer
     colouring the black cells, updated last from final red values, have
     none.  ``colour=-1`` sums every cell.  ``zero``: start from ``x = 0``,
     clearing each plane just before the sweep first reads it.
+
+    With ``colour=0`` and a periodic slab axis the red cells of the last
+    plane go first, so that the black cells of plane 0 read their new
+    values: every red cell is updated before any black neighbour, as
+    without the wrap (and as in :func:`grid_sweep_restrict_par`).
     """
     n0, n1 = x.shape[0], x.shape[1]
     planes = n0 > 1
     m = n0 if planes else n1
     wrap = p0 if planes else p1
+    first = wrap and colour == 0  # the last plane's red cells first
     rc[:] = 0.0
     if zero:
-        for t in (0, 1, m - 1):
+        for t in (0, 1, m - 2, m - 1):
             if 0 <= t < m:
                 i, jl, jh = _slab(t, planes, n1)
                 _zero_rows(x, i, jl, jh)
+    if first:
+        i, jl, jh = _slab(m - 1, planes, n1)
+        _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
     for s in range(m + 3):
-        if zero and 2 <= s + 1 < m - 1:
+        if zero and 2 <= s + 1 < m - 2:
             i, jl, jh = _slab(s + 1, planes, n1)
             _zero_rows(x, i, jl, jh)
         for c in range(2):
             t = s - c
-            if s <= m and 0 <= t < m:
+            if s <= m and 0 <= t < m and not (first and c == 0 and t == m - 1):
                 i, jl, jh = _slab(t, planes, n1)
                 _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, False)
         # which plane's residual is due now
@@ -610,12 +619,15 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, colour):
     periodic axis first).  With ``colour=0`` (red-black a proper colouring)
     only the red cells are corrected: the backward sweep overwrites every
     black cell before any red update reads it.  ``b . x`` is summed as each
-    cell takes its final value.
+    cell takes its final value.  The sweep is the exact reverse of
+    :func:`grid_sweep_restrict`'s (the last plane's red cells last, on a
+    periodic slab axis with ``colour=0``).
     """
     n0, n1 = x.shape[0], x.shape[1]
     planes = n0 > 1
     m = n0 if planes else n1
     wrap = p0 if planes else p1
+    last = wrap and colour == 0
     for t in range(m - 1, max(m - 3, -1), -1):
         i, jl, jh = _slab(t, planes, n1)
         _prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
@@ -630,9 +642,12 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, colour):
             _prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
         for c in range(1, -1, -1):
             t = s - c
-            if 0 <= t < m:
+            if 0 <= t < m and not (last and c == 0 and t == m - 1):
                 i, jl, jh = _slab(t, planes, n1)
                 dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
+    if last:
+        i, jl, jh = _slab(m - 1, planes, n1)
+        dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, True)
     return dot
 
 
@@ -937,16 +952,18 @@ def csr_apply(indptr, indices, data, d, p, q):
 # before the chunks start (the red cells of the two slabs beside it, for the
 # forward sweep; the black ones for the backward sweep) and their residuals
 # after the chunks end, so no chunk reads a value that another is writing.
+# A periodic slab axis (``wrap``) has one more cut, between the last slab and
+# the first.
 _popts = dict(_opts, parallel=True)
 
 
 @njit(**_opts)
-def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi, m):
+def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi, m, wrap):
     """The forward sweep and red residuals of slabs ``lo .. hi - 1``, less
     what :func:`grid_sweep_restrict_par` does at the cuts."""
     n1 = x.shape[1]
-    cut_lo = lo > 0
-    cut_hi = hi < m
+    cut_lo = lo > 0 or wrap
+    cut_hi = hi < m or wrap
     if zero and not cut_lo:
         i, jl, jh = _slab(lo, planes, n1)
         _zero_rows(x, i, jl, jh)
@@ -970,42 +987,43 @@ def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi
 
 @njit(**_popts)
 def grid_sweep_restrict_par(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, cuts):
-    """:func:`grid_sweep_restrict` (``colour=0``, no wrap along the slab axis)
-    on ``cuts.size - 1`` threads; ``cuts`` are the chunk bounds (even,
+    """:func:`grid_sweep_restrict` (``colour=0``) on ``cuts.size - 1``
+    threads; ``cuts`` are the chunk bounds (even,
     ``0 = cuts[0] < ... < cuts[-1] = m``, at least 4 slabs apart)."""
     n1 = x.shape[1]
     planes = x.shape[0] > 1
     m = x.shape[0] if planes else n1
+    wrap = p0 if planes else p1
     nt = cuts.size - 1
     for n in range(rc.size):
         rc[n] = 0.0
-    for c in range(1, nt):
+    for c in range(0 if wrap else 1, nt):
         cut = cuts[c]
         if zero:
             for t in range(cut - 2, cut + 2):
-                i, jl, jh = _slab(t, planes, n1)
+                i, jl, jh = _slab(t % m, planes, n1)
                 _zero_rows(x, i, jl, jh)
         for t in range(cut - 1, cut + 1):
-            i, jl, jh = _slab(t, planes, n1)
+            i, jl, jh = _slab(t % m, planes, n1)
             _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
     for c in prange(nt):
         _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes,
-                   cuts[c], cuts[c + 1], m)
-    for c in range(1, nt):
+                   cuts[c], cuts[c + 1], m, wrap)
+    for c in range(0 if wrap else 1, nt):
         cut = cuts[c]
         for t in range(cut - 1, cut + 1):
-            i, jl, jh = _slab(t, planes, n1)
+            i, jl, jh = _slab(t % m, planes, n1)
             _resid_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, agg, rc)
 
 
 @njit(**_opts)
-def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, m):
+def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, m, wrap):
     """The prolongation and backward sweep of slabs ``lo .. hi - 1``, less
     what :func:`grid_prolong_sweep_par` does at the cuts; returns ``b . x``
     over the cells it updates."""
     n1 = x.shape[1]
-    cut_lo = lo > 0
-    cut_hi = hi < m
+    cut_lo = lo > 0 or wrap
+    cut_hi = hi < m or wrap
     if not cut_hi:
         for t in range(hi - 1, hi - 3, -1):
             i, jl, jh = _slab(t, planes, n1)
@@ -1028,26 +1046,26 @@ def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, 
 
 @njit(**_popts)
 def grid_prolong_sweep_par(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, cuts):
-    """:func:`grid_prolong_sweep` (``colour=0``, no wrap along the slab axis)
-    on ``cuts.size - 1`` threads (``cuts`` as for
-    :func:`grid_sweep_restrict_par`); returns ``b . x``."""
+    """:func:`grid_prolong_sweep` (``colour=0``) on ``cuts.size - 1`` threads
+    (``cuts`` as for :func:`grid_sweep_restrict_par`); returns ``b . x``."""
     n1 = x.shape[1]
     planes = x.shape[0] > 1
     m = x.shape[0] if planes else n1
+    wrap = p0 if planes else p1
     nt = cuts.size - 1
     dot = 0.0
-    for c in range(1, nt):
+    for c in range(0 if wrap else 1, nt):
         cut = cuts[c]
         for t in range(cut - 2, cut + 2):
-            i, jl, jh = _slab(t, planes, n1)
+            i, jl, jh = _slab(t % m, planes, n1)
             _prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
         for t in range(cut, cut - 2, -1):
-            i, jl, jh = _slab(t, planes, n1)
+            i, jl, jh = _slab(t % m, planes, n1)
             dot += _rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, True)
     part = np.zeros(nt)
     for c in prange(nt):
         part[c] = _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes,
-                             cuts[c], cuts[c + 1], m)
+                             cuts[c], cuts[c + 1], m, wrap)
     return dot + part.sum()
 
 

@@ -155,16 +155,15 @@ class GridLevel:
     def cuts(self, workers: int) -> np.ndarray | None:
         """Chunk bounds of the slabs for ``workers`` threads, or None where the
         level is swept on one: a single worker, a small level, too few slabs,
-        red-black not a proper colouring, or a wrap along the slab axis."""
+        or red-black not a proper colouring."""
         if workers <= 1 or self.n < PAR_MIN:
             return None
         if workers not in self._cuts:
             planes = self.shape3[0] > 1
             m = self.shape3[0] if planes else self.shape3[1]
-            wrap = self.per[0] if planes else self.per[1]
             nt = min(workers, m // 8)
             cuts = None
-            if nt > 1 and self.colour == 0 and not wrap:
+            if nt > 1 and self.colour == 0:
                 cuts = np.array([(m * c // nt) // 2 * 2 for c in range(nt)] + [m],
                                 dtype=np.int64)
             self._cuts[workers] = cuts
