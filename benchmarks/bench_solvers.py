@@ -246,6 +246,7 @@ def problems(quick: bool) -> tuple[list, list]:
     extra = [dict(kind="boxes", shape=[1024, 1024], bc="neumann"),
              dict(kind="boxes", shape=[1023, 1025], periodic=True),
              dict(kind="boxes", shape=[128, 128, 128], bc="neumann"),
+             dict(kind="boxes", shape=[128, 128, 128], periodic=True),
              dict(kind="boxes", shape=[95, 97, 96], periodic=True, bc="neumann", source=True)]
     if have_maps:
         extra += [dict(kind="map", name=m) for m in
