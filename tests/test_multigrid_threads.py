@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import resistgrid as rg
@@ -58,12 +58,10 @@ def test_threaded_sweeps_give_the_single_thread_iterates(dims, chunk, bc, wrap, 
     periodic = (wrap,) + (False,) * (ndim - 1)  # grid axis 0 is the slab axis
     _, h = _fine(_grid(shape, seed, periodic=periodic, conductance=seed % 2 == 0), bc)
     F = h.fine
-    if not h.levels or F.colour != 0:
-        return
+    assume(h.levels and F.colour == 0)  # an odd periodic axis stays on one thread
     m3 = F.shape3[0] if F.shape3[0] > 1 else F.shape3[1]
     cuts = _cuts(m3, chunk)
-    if cuts.size < 3 or np.diff(cuts).min() < 4:
-        return
+    assume(cuts.size >= 3 and np.diff(cuts).min() >= 4)
     rng = np.random.default_rng(seed)
     b = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
     x0 = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
