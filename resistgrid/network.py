@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from ._gridgraph import component_extrema, grid3, grid_anchors, grid_components
+from ._gridgraph import component_extrema, grid3, grid_anchors, grid_components, grid_matrix
 from ._validation import check_choice, check_memory
 from .exceptions import FlatFieldWarning, GridError
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
@@ -289,6 +289,36 @@ class Network:
     def _assemble_matrix(self, gfixed: np.ndarray) -> sp.csr_matrix:
         nu = self.n_unknowns
         check_memory("the reduced Kirchhoff system", nu * (2 * self.ndim + 1) * 40.0)
+        if self.ndim <= 3 and not any(self.periodic):
+            return self._stencil_matrix(gfixed)
+        return self._edge_matrix(gfixed)
+
+    def _stencil_matrix(self, gfixed: np.ndarray) -> sp.csr_matrix:
+        """The reduced matrix in CSR form straight from the stencil (grids of
+        up to three axes, none periodic).
+
+        Notes
+        -----
+        The unknowns are numbered in C order, so the neighbours at
+        :math:`-e_0, \\dots, -e_{d-1}`, the cell itself and the neighbours at
+        :math:`+e_{d-1}, \\dots, +e_0` have increasing column indices: one
+        pass of :func:`resistgrid._gridgraph.grid_matrix` writes each row
+        sorted and free of duplicates.  It sums the diagonal in the order
+        :meth:`_edge_matrix` does, so both give the same matrix bit for bit.
+        """
+        nu = self.n_unknowns
+        shape3, _, gs = grid3(self.shape, self.periodic, self.g)
+        unk3 = np.ascontiguousarray(self.unknown).reshape(shape3)
+        imap3 = self.index_map.reshape(shape3)
+        indptr, indices, data = grid_matrix(unk3, imap3, np.ascontiguousarray(gfixed,
+                                                                             dtype=np.float64), *gs)
+        if indptr[-1] < 2**31 - 1:
+            indptr, indices = indptr.astype(np.int32), indices.astype(np.int32)
+        return sp.csr_matrix((data, indices, indptr), shape=(nu, nu))
+
+    def _edge_matrix(self, gfixed: np.ndarray) -> sp.csr_matrix:
+        """The reduced matrix from the edge list (any axes periodic)."""
+        nu = self.n_unknowns
         imap = self.index_map
         i, j, g = self._free_edges()
         ri, rj = imap[i], imap[j]

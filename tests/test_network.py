@@ -306,6 +306,50 @@ def test_random_grids_against_dense_reference(labels, bc, wall, periodic):
     assert np.all(f.phi[labels == rg.GOAL] == 0.0)
 
 
+labels_1d3d = st.integers(1, 3).flatmap(
+    lambda nd: hnp.arrays(
+        np.int8,
+        hnp.array_shapes(min_dims=nd, max_dims=nd, min_side=1,
+                         max_side={1: 12, 2: 7, 3: 4}[nd]),
+        elements=st.sampled_from([0, 0, 0, 0, 1, 2, 3]),
+    )
+).filter(lambda a: (a == rg.GOAL).any())
+
+
+@given(labels=labels_1d3d, bc=st.sampled_from(["dirichlet", "neumann"]),
+       wall=st.sampled_from(["fixed", "open"]), seed=st.integers(0, 2**16),
+       uniform=st.booleans())
+def test_stencil_assembly_matches_the_edge_list_bit_for_bit(labels, bc, wall, seed, uniform):
+    """The one-pass CSR assembly (grids without periodic axes) and the
+    COO-from-edges one give identical arrays, diagonal summation included."""
+    g = rg.Grid(labels)
+    if not uniform:
+        rng = np.random.default_rng(seed)
+        g = rg.Grid(labels, conductance=[rng.uniform(0.1, 3.0, g.pair_shape(a))
+                                         for a in range(g.ndim)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FlatFieldWarning)
+        net = rg.build_network(g, bc=bc, wall=wall)
+        gfixed = net._components[3][net.unknown.ravel()]
+    a, b = net._stencil_matrix(gfixed), net._edge_matrix(gfixed)
+    assert a.shape == b.shape
+    assert a.has_canonical_format and b.has_canonical_format
+    for x, y in ((a.indptr, b.indptr), (a.indices, b.indices), (a.data, b.data)):
+        assert np.array_equal(x, y)
+    assert net.reduced_system()[0] is net._cache["A"]
+
+
+def test_periodic_grids_take_the_edge_list_assembly():
+    g = rg.Grid(np.array([[0, 2, 0, 1, 0]]), periodic=(False, True))
+    net = rg.build_network(g)
+    A, _ = net.reduced_system()
+    gfixed = net._components[3][net.unknown.ravel()]
+    B = net._edge_matrix(gfixed)
+    assert (A != B).nnz == 0
+    # unknowns are cells 0, 2 and 4; the wrap joins cells 4 and 0
+    assert A.shape == (3, 3) and A[2, 0] == A[0, 2] == -1.0 and A[1, 0] == 0.0
+
+
 # -- bad input ------------------------------------------------------------------
 
 def test_no_goal_is_refused():
