@@ -93,6 +93,7 @@ def precision_row(name, grid, *, sample, rng):
         f, t_phi = (f_auto, t_auto) if direct else timed(rg.solve, grid, method="direct")
         u, t_u = timed(rg.solve, grid, method="direct", high=0.0, low=1.0)
     r, t_r = timed(rg.solve_robust, grid)
+    _, t_slu = timed(rg.solve_robust, grid, factorization="superlu")
     conn = np.argwhere(goal_connected(r.network))
     starts = conn if len(conn) <= sample else conn[rng.choice(len(conn), sample, replace=False)]
     vals = []
@@ -103,8 +104,13 @@ def precision_row(name, grid, *, sample, rng):
             "all" if len(conn) <= sample else len(starts),
             f"{vals[0]:.3f}", f"{vals[1]:.3f}", f"{vals[2]:.3f}",
             f"{r.log10_u[fin].min():.0f}", r.levels,
-            f"{t_auto:.2f} ({f_auto.method})", f"{t_phi:.2f}", f"{t_u:.2f}", f"{t_r:.2f}",
+            f"{t_auto:.2f} ({f_auto.method})", f"{t_phi:.2f}", f"{t_u:.2f}",
+            f"{t_r:.2f} ({_FACTOR[r.info['factorization']]})", f"{t_slu:.2f}",
             f"{t_r / t_auto:.1f}"]
+
+
+_FACTOR = {"nested-dissection": "nd", "superlu": "SuperLU",
+           "nested-dissection+superlu": "nd, SuperLU", "none": "-"}
 
 
 def _warm_up():
@@ -142,11 +148,14 @@ def part_precision(args, rng):
     print("\n### Valid-cell fraction (non-zero descent and the streamline reaches the goal)\n")
     print("Goal: the free cell of the largest region nearest the map centre. phi: the plain "
           "Dirichlet potential (float64, sparse direct solve); u: the complementary form "
-          "solved directly (goal 1 V, obstacles 0 V); robust: ln u by the level scheme "
-          "(`rg.solve_robust`). Times in seconds; 'plain' is `rg.solve` with method='auto'.\n")
+          "solved directly (goal 1 V, obstacles 0 V); robust: ln u (`rg.solve_robust`; "
+          "nd: its nested dissection, SuperLU: SuperLU's factors, 'nd, SuperLU': the nested "
+          "dissection's solve fell below float64's range and the extended substitutions "
+          "took over). Times in seconds; 'plain' is `rg.solve` with method='auto'; "
+          "'robust, SuperLU' is `factorization='superlu'`.\n")
     print(table(["map", "shape", "connected cells", "starts", "phi", "u", "robust",
                  "min log10 u", "levels", "plain solve", "phi direct", "u direct",
-                 "robust solve",
+                 "robust solve", "robust, SuperLU",
                  "robust/plain"], rows))
 
 

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._extsolve import extended_lu_solve
-from ._validation import check_choice
+from ._ndfactor import factor_network, goal_depth
+from ._validation import check_choice, check_workers
 from .exceptions import GridError
 from .field import Field
 from .grid import GOAL, Grid
@@ -27,10 +28,20 @@ from .network import BCS, WALLS, Network, build_network, pair_indices
 from .paths import goal_connected
 from .solvers._direct import factorize
 
-__all__ = ["DEFAULT_THRESHOLD", "SCHEMES", "RobustField", "level_scheme", "solve_robust"]
+__all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "ND_DEPTH_LIMIT", "SCHEMES", "RobustField",
+           "level_scheme", "solve_robust"]
 
 #: The ways :func:`solve_robust` reaches below float64's range.
 SCHEMES = ("extended", "levels")
+
+#: The factorisations :func:`solve_robust` can use for its first solve.
+FACTORIZATIONS = ("auto", "nested-dissection", "superlu")
+
+#: ``factorization="auto"`` starts with the nested dissection only where every
+#: goal-connected cell is at most this many steps from a goal: deeper grids
+#: (mazes) tend to fall below float64's range, which only the SuperLU factors'
+#: extended substitutions reach, and SuperLU factors them cheaply.
+ND_DEPTH_LIMIT = 2000
 
 #: Acceptance threshold of the level scheme: each level reaches about 280
 #: decades deeper, 28 decades above float64's underflow.
@@ -210,6 +221,22 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
     return Lr, sizes
 
 
+def _superlu(net: Network, A):
+    """The network's cached SuperLU factorisation (made on first use)."""
+    lu = net._cache.get("lu")
+    if lu is None:
+        lu = factorize(A, net.ndim)
+        net._cache["lu"] = lu
+    return lu
+
+
+def _seed_cells(net: Network, bu: np.ndarray) -> np.ndarray:
+    """The unknowns joined to a goal, as a grid mask."""
+    seeds = np.zeros(net.size, dtype=bool)
+    seeds[np.flatnonzero(net.unknown.ravel())[bu > 0]] = True
+    return seeds.reshape(net.shape)
+
+
 def solve_robust(
     grid: Grid,
     *,
@@ -220,6 +247,8 @@ def solve_robust(
     threshold: float = DEFAULT_THRESHOLD,
     network: Network | None = None,
     scheme: str = "extended",
+    factorization: str = "auto",
+    workers: int | None = None,
 ) -> RobustField:
     """Solve for :math:`\\ln u`, keeping every digit however small ``u`` gets.
 
@@ -244,6 +273,19 @@ def solve_robust(
         the factors falls outside about 1e-120 to 1e30, beyond what its block
         arithmetic keeps exact).  ``"levels"``: the level scheme, one
         factorisation per level (an independent route to the same numbers).
+    factorization : {"auto", "nested-dissection", "superlu"}, keyword-only
+        The factorisation of the first, whole-grid solve.
+        ``"nested-dissection"`` (2-D grids without periodic axes): dense
+        Schur complements over a geometric dissection, on ``workers``
+        threads (:func:`resistgrid._ndfactor.nd_factor`).  ``"superlu"``:
+        SuperLU's sparse LU, whose factors the extended substitutions read.
+        ``"auto"``: the nested dissection where it applies and every
+        goal-connected cell is at most :data:`ND_DEPTH_LIMIT` steps from a
+        goal, SuperLU otherwise.  Where the nested dissection's solve falls
+        below the threshold, ``scheme="extended"`` factors with SuperLU as
+        well.
+    workers : int, optional, keyword-only
+        Threads for the nested dissection (default: every numba thread).
 
     Returns
     -------
@@ -303,6 +345,8 @@ def solve_robust(
     check_choice("bc", bc, BCS)
     check_choice("wall", wall, WALLS)
     check_choice("scheme", scheme, SCHEMES)
+    check_choice("factorization", factorization, FACTORIZATIONS)
+    workers = check_workers(workers)
     tau = _check_threshold(threshold)
     t0 = time.perf_counter()
     net = network if network is not None else build_network(grid, bc=bc, wall=wall, high=high,
@@ -315,18 +359,35 @@ def solve_robust(
     log_u = np.full(net.size, -np.inf)
     log_u[(net.labels == GOAL).ravel()] = 0.0
     sizes: list[int] = []
+    used = "none"
     if nu:
         A, _ = net.reduced_system()
         bu = _goal_conductance(net)[unk]
         conn = goal_connected(net).ravel()[unk]
-        lu = net._cache.get("lu")
-        if lu is None:
-            lu = factorize(A, net.ndim)
-            net._cache["lu"] = lu
-        x = lu.solve(bu)
+        flat = net.ndim == 2 and not any(net.periodic)
+        if factorization == "nested-dissection" and not flat:
+            raise GridError("factorization='nested-dissection' needs a 2-D grid without "
+                            f"periodic axes; got shape {net.shape} with periodic={net.periodic}")
+        if factorization == "auto":
+            use_nd = "nd" in net._cache or ("lu" not in net._cache and flat and goal_depth(
+                net.unknown, _seed_cells(net, bu)) <= ND_DEPTH_LIMIT)
+        else:
+            use_nd = factorization == "nested-dissection"
+        if use_nd:
+            nd = net._cache.get("nd")
+            if nd is None:
+                nd = factor_network(net, workers=workers)
+                net._cache["nd"] = nd
+            x = nd.solve(bu)
+            used = "nested-dissection"
+        else:
+            lu = _superlu(net, A)
+            x = lu.solve(bu)
+            used = "superlu"
         Lr = None
         if scheme == "extended" and not (x[conn] > tau).all():
-            Lr = extended_lu_solve(lu, bu)
+            Lr = extended_lu_solve(_superlu(net, A), bu)
+            used += "+superlu" if use_nd else ""
         if Lr is None:
             # float64 reaches every connected cell (the first level of both
             # schemes is then the whole answer), the level scheme was asked
@@ -350,7 +411,8 @@ def solve_robust(
         method="robust-direct",
         iterations=0,
         residual_history=[],
-        info={"levels": len(sizes), "level_sizes": sizes, "time": dt, "threshold": tau},
+        info={"levels": len(sizes), "level_sizes": sizes, "time": dt, "threshold": tau,
+              "factorization": used, "workers": workers},
         log_u=log_u,
         levels=max(len(sizes), 1),
         level_sizes=sizes,

@@ -256,7 +256,10 @@ def test_extended_and_level_schemes_agree_on_random_circuits(seed, bc, shape):
         warnings.simplefilter("ignore", rg.FlatFieldWarning)
         net = rg.build_network(grid, bc=bc, conductances=cond)
     ext = rg.solve_robust(grid, bc=bc, network=net)
-    lev = rg.solve_robust(grid, bc=bc, network=net, scheme="levels", threshold=1e-30)
+    lev = rg.solve_robust(grid, bc=bc, network=net, scheme="levels", threshold=1e-30,
+                          factorization="superlu")
+    assert ext.info["factorization"] == "nested-dissection"
+    assert lev.info["factorization"] == "superlu"
     fin = np.isfinite(lev.log_u)
     np.testing.assert_array_equal(np.isfinite(ext.log_u), fin)
     np.testing.assert_allclose(ext.log_u[fin], lev.log_u[fin], rtol=1e-11, atol=1e-10)
@@ -285,8 +288,13 @@ def test_float64_suffices_on_shallow_grids_and_the_extended_route_agrees():
     assert f.levels == 1 and f.level_sizes == [f.network.n_unknowns]
     fin = np.isfinite(f.log_u)
     assert f.log10_u[fin].min() > -280
+    # the first solve is the nested dissection's, the extended one SuperLU's
+    assert f.info["factorization"] == "nested-dissection"
+    from resistgrid.solvers._direct import factorize
+
     unk = f.network.unknown
-    L = extended_lu_solve(f.network._cache["lu"], _goal_conductance(f.network)[unk.ravel()])
+    lu = factorize(f.network.reduced_system()[0], 2)
+    L = extended_lu_solve(lu, _goal_conductance(f.network)[unk.ravel()])
     np.testing.assert_allclose(L[fin[unk]], f.log_u[unk][fin[unk]], rtol=1e-13, atol=1e-12)
 
 

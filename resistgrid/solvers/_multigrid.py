@@ -22,6 +22,7 @@ the restriction do, at the last bit).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import warnings
@@ -35,7 +36,7 @@ from ..network import Network, _axis_slice
 from . import _kernels as K
 from ._direct import factorize
 
-__all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid"]
+__all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid", "thread_budget"]
 
 #: Graph levels with at most this many nodes are solved directly (dense).
 COARSEST = 300
@@ -658,6 +659,19 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
+@contextlib.contextmanager
+def thread_budget(workers: int):
+    """The threads a compiled solve may use now: ``workers``, or 1 in a
+    forked child process or while another Python thread holds them."""
+    if workers > 1 and not _FORKED and _THREADED.acquire(blocking=False):
+        try:
+            yield workers
+        finally:
+            _THREADED.release()
+    else:
+        yield 1
+
+
 def solve_multigrid(
     net: Network,
     *,
@@ -708,12 +722,8 @@ def solve_multigrid(
     :math:`b`), and the iterate's rounding is relative to the small
     :math:`|y|` there.
     """
-    if workers > 1 and not _FORKED and _THREADED.acquire(blocking=False):
-        try:
-            return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=workers)
-        finally:
-            _THREADED.release()
-    return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=1)
+    with thread_budget(workers) as nt:
+        return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=nt)
 
 
 def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.ndarray, dict]:
