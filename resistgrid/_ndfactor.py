@@ -32,10 +32,16 @@ _BLAS_FRONT = 64
 
 
 @njit(**_opts)
-def _tree(h, w, leaf):
+def _tree(h, w, leaf, colsum, rowsum):
     """Recursive bisection of an ``h`` x ``w`` box; returns node arrays in
-    pre-order (a parent before its children)."""
-    cap = 4 * (h * w // max(leaf // 2, 1)) + 64
+    pre-order (a parent before its children).
+
+    A box is cut across its longer side by the line, within an eighth of
+    the side from the middle, that holds the fewest unknowns
+    (``colsum[i, j]``: unknowns of column ``j`` in rows ``< i``;
+    ``rowsum[i, j]``: of row ``i`` in columns ``< j``), so walls become
+    separators."""
+    cap = h * w + 1  # every node owns at least one cell
     y0 = np.empty(cap, np.int64)
     x0 = np.empty(cap, np.int64)
     hy = np.empty(cap, np.int64)
@@ -47,24 +53,38 @@ def _tree(h, w, leaf):
     y0[0], x0[0], hy[0], hx[0], depth[0] = 0, 0, h, w, 0
     n = 1
     stack = np.empty(cap, np.int64)
-    top = 0
     stack[0] = 0
     top = 1
     while top:
         top -= 1
         k = stack[top]
-        if hy[k] * hx[k] <= leaf or (hy[k] < 3 and hx[k] < 3):
+        a, b, p, q = y0[k], x0[k], hy[k], hx[k]
+        if p * q <= leaf or (p < 3 and q < 3):
             axis[k] = -1
             cut[k] = -1
             continue
-        if hx[k] >= hy[k]:
-            m = (hx[k] - 1) // 2
+        if q >= p:
+            r = q // 8
+            mid = (q - 1) // 2
+            best, best_n = mid, colsum[a + p, b + mid] - colsum[a, b + mid]
+            for m in range(max(1, mid - r), min(q - 2, mid + r) + 1):
+                c = colsum[a + p, b + m] - colsum[a, b + m]
+                if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
+                    best, best_n = m, c
+            m = best
             axis[k], cut[k] = 1, m
-            boxes = ((y0[k], x0[k], hy[k], m), (y0[k], x0[k] + m + 1, hy[k], hx[k] - m - 1))
+            boxes = ((a, b, p, m), (a, b + m + 1, p, q - m - 1))
         else:
-            m = (hy[k] - 1) // 2
+            r = p // 8
+            mid = (p - 1) // 2
+            best, best_n = mid, rowsum[a + mid, b + q] - rowsum[a + mid, b]
+            for m in range(max(1, mid - r), min(p - 2, mid + r) + 1):
+                c = rowsum[a + m, b + q] - rowsum[a + m, b]
+                if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
+                    best, best_n = m, c
+            m = best
             axis[k], cut[k] = 0, m
-            boxes = ((y0[k], x0[k], m, hx[k]), (y0[k] + m + 1, x0[k], hy[k] - m - 1, hx[k]))
+            boxes = ((a, b, m, q), (a + m + 1, b, p - m - 1, q))
         for s in range(2):
             by, bx, bh, bw = boxes[s]
             if bh <= 0 or bw <= 0:
@@ -241,21 +261,30 @@ def _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child
 
 
 @njit(inline="always", **_opts)
+def _axpy_tail(F, i, lik, row, f):
+    Fi = F[i]
+    for j in range(i, f):
+        Fi[j] -= lik * row[j]
+
+
+@njit(inline="always", **_opts)
 def _eliminate_small(F, f, ni, R, U):
     """Symmetric elimination of the first ``ni`` unknowns of ``F[:f, :f]``
     (upper triangle): the pivot rows go to ``R`` (``ni x f``), the Schur
     complement to ``U`` (full)."""
+    row = np.empty(f)
     for k in range(ni):
-        piv = F[k, k]
+        for j in range(k):
+            R[k, j] = 0.0
+        for j in range(k, f):
+            v = F[k, j]
+            row[j] = v
+            R[k, j] = v
+        piv = row[k]
         for i in range(k + 1, f):
-            lik = F[k, i] / piv
-            if lik == 0.0:
-                continue
-            for j in range(i, f):
-                F[i, j] -= lik * F[k, j]
-    for k in range(ni):
-        for j in range(f):
-            R[k, j] = F[k, j] if j >= k else 0.0
+            lik = row[i] / piv
+            if lik != 0.0:
+                _axpy_tail(F, i, lik, row, f)
     nb = f - ni
     for a in range(nb):
         for b in range(a, nb):
@@ -265,22 +294,27 @@ def _eliminate_small(F, f, ni, R, U):
 
 
 @njit(**_opts)
-def _schur_update(U, F, fib, Y, ni):
-    """``U = F_BB - F_IB^T Y`` (symmetric): the blocks on and above the
-    diagonal by BLAS, those below mirrored."""
+def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
+    """``U = F_BB - F_IB^T Y`` (symmetric; ``ft`` is ``F_IB^T``): the blocks
+    on and above the diagonal by BLAS, those below mirrored."""
     nb = U.shape[0]
     nblk = max(1, min(4, nb // 96))
     edges = np.empty(nblk + 1, np.int64)
     for t in range(nblk + 1):
         edges[t] = (nb * t) // nblk
-    ft = fib.T.copy()
     for a in range(nblk):
         a0, a1 = edges[a], edges[a + 1]
         for b in range(a, nblk):
             b0, b1 = edges[b], edges[b + 1]
-            P = np.dot(ft[a0:a1], np.ascontiguousarray(Y[:, b0:b1]))
-            for i in range(a1 - a0):
-                for j in range(b1 - b0):
+            m, n = a1 - a0, b1 - b0
+            Yb = ybuf[:ni * n].reshape((ni, n))
+            for q in range(ni):
+                for j in range(n):
+                    Yb[q, j] = Y[q, b0 + j]
+            P = pbuf[:m * n].reshape((m, n))
+            np.dot(ft[a0:a1], Yb, P)
+            for i in range(m):
+                for j in range(n):
                     v = F[ni + a0 + i, ni + b0 + j] - P[i, j]
                     U[a0 + i, b0 + j] = v
                     if b > a:
@@ -292,7 +326,13 @@ def _factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr
                   child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax):
     """Factor ``nodes[lo:hi]``: their pivot rows (or inverse and ``Y``) go
     to ``r_store``, their Schur complements to ``u_out``."""
-    buf = np.empty((fmax, fmax))
+    # one workspace for the chunk (no fresh pages per front): the front,
+    # F_II, F_IB, Y, F_IB^T and two blocks of the Schur product
+    fm2 = fmax * fmax
+    work = np.empty(7 * fm2)
+    buf, fii, fib_b = work[:fm2], work[fm2:2 * fm2], work[2 * fm2:3 * fm2]
+    y_b, ft_b = work[3 * fm2:4 * fm2], work[4 * fm2:5 * fm2]
+    pbuf, ybuf = work[5 * fm2:6 * fm2], work[6 * fm2:]
     for q in range(lo, hi):
         k = nodes[q]
         f = ptr[k + 1] - ptr[k]
@@ -300,26 +340,35 @@ def _factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr
         nb = f - ni
         R = r_store[r_ptr[k]:r_ptr[k] + ni * f].reshape((ni, f))
         U = u_out[u_ptr[k]:u_ptr[k] + nb * nb].reshape((nb, nb))
-        if f > _BLAS_FRONT:
-            # R = [inv(F_II) | inv(F_II) F_IB], U = F_BB - F_BI inv(F_II) F_IB
-            F = np.empty((f, f))
-            _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
-                      child_u, child_uptr)
-            if ni == 0:
-                U[:, :] = F
-                continue
-            inv = np.linalg.inv(np.ascontiguousarray(F[:ni, :ni]))
-            R[:, :ni] = inv
-            if nb:
-                fib = np.ascontiguousarray(F[:ni, ni:])
-                Y = np.dot(inv, fib)
-                R[:, ni:] = Y
-                _schur_update(U, F, fib, Y, ni)
-        else:
-            F = buf[:f, :f]
-            _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
-                      child_u, child_uptr)
+        F = buf[:f * f].reshape((f, f))
+        _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
+                  child_u, child_uptr)
+        if f <= _BLAS_FRONT:
             _eliminate_small(F, f, ni, R, U)
+            continue
+        # R = [inv(F_II) | inv(F_II) F_IB], U = F_BB - F_BI inv(F_II) F_IB
+        if ni == 0:
+            U[:, :] = F
+            continue
+        A = fii[:ni * ni].reshape((ni, ni))
+        for i in range(ni):
+            for j in range(ni):
+                A[i, j] = F[i, j]
+        inv = np.linalg.inv(A)
+        R[:, :ni] = inv
+        if nb == 0:
+            continue
+        fib = fib_b[:ni * nb].reshape((ni, nb))
+        ft = ft_b[:nb * ni].reshape((nb, ni))
+        for i in range(ni):
+            for j in range(nb):
+                v = F[i, ni + j]
+                fib[i, j] = v
+                ft[j, i] = v
+        Y = y_b[:ni * nb].reshape((ni, nb))
+        np.dot(inv, fib, Y)
+        R[:, ni:] = Y
+        _schur_update(U, F, ft, Y, ni, pbuf, ybuf)
 
 
 @njit(**_popts)
@@ -584,16 +633,20 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
 
     unk = np.ascontiguousarray(unk, dtype=np.bool_)
     h, w = unk.shape
-    y0, x0, hy, hx, axis, cut, kids, depth = _tree(h, w, int(leaf))
+    colsum = np.zeros((h + 1, w), np.int64)
+    np.cumsum(unk, axis=0, out=colsum[1:])
+    rowsum = np.zeros((h, w + 1), np.int64)
+    np.cumsum(unk, axis=1, out=rowsum[:, 1:])
+    y0, x0, hy, hx, axis, cut, kids, depth = _tree(h, w, int(leaf), colsum, rowsum)
     ptr, cells, nint = _fronts(unk, y0, x0, hy, hx, axis, cut)
     fsize = np.diff(ptr)
     nb = fsize - nint
     r_ptr = np.zeros(nint.size + 1, np.int64)
     np.cumsum(nint * fsize, out=r_ptr[1:])
-    big = fsize > _BLAS_FRONT
+    u_most = max(float((nb[depth == d] ** 2).sum()) for d in range(int(depth.max()) + 1))
     check_memory("a nested-dissection factorisation",
-                 8.0 * (r_ptr[-1] + 3 * float((nb[big] ** 2).sum() + (fsize[big] ** 2).max(
-                     initial=0))) + 40.0 * cells.size)
+                 8.0 * (r_ptr[-1] + 2 * u_most + 6 * float((fsize ** 2).max()) * max(workers, 1))
+                 + 40.0 * cells.size)
     eptr, ecount, er, ec, ev, mptr, maps = _links(
         unk, np.ascontiguousarray(diag, dtype=np.float64),
         np.ascontiguousarray(gx, dtype=np.float64), np.ascontiguousarray(gy, dtype=np.float64),
@@ -601,17 +654,18 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
     r_store = np.empty(r_ptr[-1])
     child_u = np.zeros(0)
     child_uptr = np.zeros(nint.size, np.int64)
-    levels = []
+    levels = [np.flatnonzero(depth == d) for d in range(int(depth.max()), -1, -1)]
+    # the Schur complements of two consecutive levels, in two buffers used in turn
+    u_size = max(int((nb[nodes] ** 2).sum()) for nodes in levels)
+    u_bufs = (np.empty(u_size), np.empty(u_size))
     with thread_budget(workers) as nt:
-        for d in range(int(depth.max()), -1, -1):
-            nodes = np.flatnonzero(depth == d)
-            levels.append(nodes)
+        for lev, nodes in enumerate(levels):
             u_ptr = np.zeros(nint.size, np.int64)
             off = np.zeros(nodes.size + 1, np.int64)
             np.cumsum(nb[nodes] * nb[nodes], out=off[1:])
             u_ptr[nodes] = off[:-1]
-            u_out = np.empty(off[-1])
-            fmax = int(min(fsize[nodes].max(), _BLAS_FRONT))
+            u_out = u_bufs[lev % 2][:off[-1]]
+            fmax = int(fsize[nodes].max())
             chunks = _chunks(nodes, fsize, nt)
             args = (ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child_u, child_uptr,
                     u_out, u_ptr, r_store, r_ptr, fmax)
