@@ -8,7 +8,10 @@ V_{low})` -- the probability that a random walk from the cell reaches a goal
 before an obstacle -- keeps its relative precision much longer but underflows
 below 1e-308.  :func:`solve_robust` computes :math:`\\ln u` without either
 loss -- one factorisation and substitutions in an extended exponent range,
-or level by level in float64 -- and returns a :class:`RobustField`.
+or level by level in float64 -- and returns a :class:`RobustField`.  On 2-D
+grids the first solve is a compiled nested dissection
+(:mod:`resistgrid._ndfactor`), SuperLU's factors serve the extended
+substitutions.
 """
 
 from __future__ import annotations
