@@ -629,10 +629,14 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
     [0.8, 0.6, 0.4, 0.2]
     """
     from ._validation import check_memory
+    from .solvers._direct import direct_memory_estimate
     from .solvers._multigrid import thread_budget
 
     unk = np.ascontiguousarray(unk, dtype=np.bool_)
     h, w = unk.shape
+    # before any allocation: a sparse factor's size and the tree's arrays
+    check_memory("a nested-dissection factorisation",
+                 direct_memory_estimate(int(unk.sum()), 2) / 3 + 96.0 * h * w)
     colsum = np.zeros((h + 1, w), np.int64)
     np.cumsum(unk, axis=0, out=colsum[1:])
     rowsum = np.zeros((h, w + 1), np.int64)

@@ -191,3 +191,13 @@ def test_concurrent_factorisations_agree():
         t.join()
     for x in out:
         assert np.array_equal(x, want)
+
+
+def test_too_large_is_refused_before_allocating(monkeypatch):
+    import resistgrid._validation as v
+    from resistgrid.exceptions import ProblemTooLargeError
+
+    # room for the reduced system (~18 MB) but not for the factor (~50 MB)
+    monkeypatch.setattr(v, "available_memory", lambda: 25 * 2**20)
+    with pytest.raises(ProblemTooLargeError, match="nested-dissection factorisation"):
+        rg.solve_robust(rg.gallery.room(300), factorization="nested-dissection")
