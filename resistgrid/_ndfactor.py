@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["NDFactor", "factor_network", "goal_depth", "nd_factor"]
+__all__ = ["NDFactor", "factor_network", "goal_depth", "nd_factor", "nd_solve",
+           "solve_network_nd"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 _popts = dict(_opts, parallel=True)
@@ -323,9 +324,15 @@ def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
 
 @njit(**_opts)
 def _factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
-                  child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax):
+                  child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
+                  fused, cells, b, z, delta, dptr):
     """Factor ``nodes[lo:hi]``: their pivot rows (or inverse and ``Y``) go
-    to ``r_store``, their Schur complements to ``u_out``."""
+    to ``r_store``, their Schur complements to ``u_out``.
+
+    ``fused``: also run the forward substitution of ``b`` (``z`` at the
+    interior cells, the boundary contributions in ``delta``), and for large
+    fronts solve for ``[Y | z]`` at once instead of forming the inverse
+    (which is then not stored: the factor serves this one right-hand side)."""
     # one workspace for the chunk (no fresh pages per front): the front,
     # F_II, F_IB, Y, F_IB^T and two blocks of the Schur product
     fm2 = fmax * fmax
@@ -345,38 +352,70 @@ def _factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr
                   child_u, child_uptr)
         if f <= _BLAS_FRONT:
             _eliminate_small(F, f, ni, R, U)
+            if fused:
+                _forward_chunk(nodes, q, q + 1, ptr, cells, nint, r_store, r_ptr, b, z, delta,
+                               dptr, fmax)
             continue
         # R = [inv(F_II) | inv(F_II) F_IB], U = F_BB - F_BI inv(F_II) F_IB
-        if ni == 0:
+        if ni == 0:  # a separator of walls only
             U[:, :] = F
+            if fused:
+                for j in range(nb):
+                    delta[dptr[q] + j] = 0.0
             continue
         A = fii[:ni * ni].reshape((ni, ni))
         for i in range(ni):
             for j in range(ni):
                 A[i, j] = F[i, j]
-        inv = np.linalg.inv(A)
-        R[:, :ni] = inv
+        ft = ft_b[:nb * ni].reshape((nb, ni))
+        Y = y_b[:ni * nb].reshape((ni, nb))
+        f0 = ptr[k]
+        if fused:
+            # [Y | z] = F_II^-1 [F_IB | b_I]
+            M = fib_b[:ni * (nb + 1)].reshape((ni, nb + 1))
+            for i in range(ni):
+                for j in range(nb):
+                    v = F[i, ni + j]
+                    M[i, j] = v
+                    ft[j, i] = v
+                M[i, nb] = b[cells[f0 + i]]
+            sol = np.linalg.solve(A, M)
+            for i in range(ni):
+                for j in range(nb):
+                    Y[i, j] = sol[i, j]
+                z[cells[f0 + i]] = sol[i, nb]
+            d0 = dptr[q]
+            for j in range(nb):
+                s_ = 0.0
+                for i in range(ni):
+                    s_ -= Y[i, j] * M[i, nb]
+                delta[d0 + j] = s_
+        else:
+            inv = np.linalg.inv(A)
+            R[:, :ni] = inv
+            if nb == 0:
+                continue
+            fib = fib_b[:ni * nb].reshape((ni, nb))
+            for i in range(ni):
+                for j in range(nb):
+                    v = F[i, ni + j]
+                    fib[i, j] = v
+                    ft[j, i] = v
+            np.dot(inv, fib, Y)
         if nb == 0:
             continue
-        fib = fib_b[:ni * nb].reshape((ni, nb))
-        ft = ft_b[:nb * ni].reshape((nb, ni))
-        for i in range(ni):
-            for j in range(nb):
-                v = F[i, ni + j]
-                fib[i, j] = v
-                ft[j, i] = v
-        Y = y_b[:ni * nb].reshape((ni, nb))
-        np.dot(inv, fib, Y)
         R[:, ni:] = Y
         _schur_update(U, F, ft, Y, ni, pbuf, ybuf)
 
 
 @njit(**_popts)
 def _factor_par(nodes, chunks, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
-                child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax):
+                child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
+                fused, cells, b, z, delta, dptr):
     for t in prange(chunks.size - 1):
         _factor_chunk(nodes, chunks[t], chunks[t + 1], ptr, nint, kids, eptr, ecount, er, ec,
-                      ev, mptr, maps, child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax)
+                      ev, mptr, maps, child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
+                      fused, cells, b, z, delta, dptr)
 
 
 @njit(**_opts)
@@ -628,6 +667,22 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
     >>> f.solve(np.array([1.0, 0, 0, 0])).round(12).tolist()
     [0.8, 0.6, 0.4, 0.2]
     """
+    return _run(unk, diag, gx, gy, leaf=leaf, workers=workers, rhs=None)[0]
+
+
+def nd_solve(unk, diag, gx, gy, rhs, *, leaf: int = 25, workers: int = 1) -> np.ndarray:
+    """``A^{-1} rhs`` for one right-hand side: :func:`nd_factor` with the
+    forward substitution done during the factorisation, and the large
+    fronts' interiors solved for ``[Y | z]`` at once instead of inverted
+    (about 10 % less work; nothing is kept for another right-hand side).
+
+    Parameters as for :func:`nd_factor`; ``rhs`` over the unknowns.
+    """
+    return _run(unk, diag, gx, gy, leaf=leaf, workers=workers, rhs=rhs)[1]
+
+
+def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
+    """The factorisation (``rhs`` None) or the fused solve: ``(factor, x)``."""
     from ._validation import check_memory
     from .solvers._direct import direct_memory_estimate
     from .solvers._multigrid import thread_budget
@@ -656,6 +711,11 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
         np.ascontiguousarray(gx, dtype=np.float64), np.ascontiguousarray(gy, dtype=np.float64),
         ptr, cells, nint, kids)
     r_store = np.empty(r_ptr[-1])
+    fused = rhs is not None
+    b = np.zeros(unk.size)
+    if fused:
+        b[unk.ravel()] = rhs
+    z = np.zeros_like(b)
     child_u = np.zeros(0)
     child_uptr = np.zeros(nint.size, np.int64)
     levels = [np.flatnonzero(depth == d) for d in range(int(depth.max()), -1, -1)]
@@ -671,29 +731,57 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
             u_out = u_bufs[lev % 2][:off[-1]]
             fmax = int(fsize[nodes].max())
             chunks = _chunks(nodes, fsize, nt)
+            dptr = np.zeros(nodes.size + 1, np.int64)
+            if fused:
+                np.cumsum(nb[nodes], out=dptr[1:])
+            delta = np.empty(dptr[-1])
             args = (ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child_u, child_uptr,
-                    u_out, u_ptr, r_store, r_ptr, fmax)
+                    u_out, u_ptr, r_store, r_ptr, fmax, fused, cells, b, z, delta, dptr)
             if chunks.size > 2:
                 _factor_par(nodes, chunks, *args)
             else:
                 _factor_chunk(nodes, 0, nodes.size, *args)
+            if fused:
+                _scatter(nodes, ptr, cells, nint, delta, dptr, b)
             child_u, child_uptr = u_out, u_ptr
-    return NDFactor(unk, (ptr, cells, nint), r_store, r_ptr, levels, workers)
+    fronts = (ptr, cells, nint)
+    if not fused:
+        return NDFactor(unk, fronts, r_store, r_ptr, levels, workers), None
+    x = np.zeros_like(b)
+    with thread_budget(workers) as nt:
+        for nodes in reversed(levels):
+            chunks = _chunks(nodes, fsize, nt)
+            if chunks.size > 2:
+                _backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x)
+            else:
+                _backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x)
+    return None, x[unk.ravel()]
+
+
+def _network_box(net):
+    """The unknowns' bounding box of a 2-D network: its mask, diagonal and
+    pair conductances."""
+    A, _ = net.reduced_system()
+    unk = net.unknown
+    rows = np.flatnonzero(unk.any(axis=1))
+    cols = np.flatnonzero(unk.any(axis=0))
+    if rows.size == 0:
+        return np.zeros((1, 1), bool), np.ones((1, 1)), np.zeros((1, 0)), np.zeros((0, 1))
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    diag = np.zeros(unk.shape)
+    diag[unk] = A.diagonal()
+    return (unk[r0:r1, c0:c1], diag[r0:r1, c0:c1], net.g[1][r0:r1, c0:c1 - 1],
+            net.g[0][r0:r1 - 1, c0:c1])
 
 
 def factor_network(net, *, workers: int = 1, leaf: int = 25) -> NDFactor:
     """:func:`nd_factor` of a 2-D network's reduced system (no periodic
     axis), on the box that holds its unknowns; :meth:`NDFactor.solve` works
     in the network's numbering of the unknowns."""
-    A, _ = net.reduced_system()
-    unk = net.unknown
-    rows = np.flatnonzero(unk.any(axis=1))
-    cols = np.flatnonzero(unk.any(axis=0))
-    if rows.size == 0:
-        return nd_factor(np.zeros((1, 1), bool), np.ones((1, 1)), np.zeros((1, 0)),
-                         np.zeros((0, 1)), workers=workers)
-    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    diag = np.zeros(unk.shape)
-    diag[unk] = A.diagonal()
-    return nd_factor(unk[r0:r1, c0:c1], diag[r0:r1, c0:c1], net.g[1][r0:r1, c0:c1 - 1],
-                     net.g[0][r0:r1 - 1, c0:c1], leaf=leaf, workers=workers)
+    return nd_factor(*_network_box(net), leaf=leaf, workers=workers)
+
+
+def solve_network_nd(net, b, *, workers: int = 1, leaf: int = 25) -> np.ndarray:
+    """:func:`nd_solve` of a 2-D network's reduced system for ``b`` (over
+    its unknowns)."""
+    return nd_solve(*_network_box(net), b, leaf=leaf, workers=workers)

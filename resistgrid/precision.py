@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._extsolve import extended_lu_solve
-from ._ndfactor import factor_network, goal_depth
+from ._ndfactor import goal_depth, solve_network_nd
 from ._validation import check_choice, check_workers
 from .exceptions import GridError
 from .field import Field
@@ -372,16 +372,12 @@ def solve_robust(
             raise GridError("factorization='nested-dissection' needs a 2-D grid without "
                             f"periodic axes; got shape {net.shape} with periodic={net.periodic}")
         if factorization == "auto":
-            use_nd = "nd" in net._cache or ("lu" not in net._cache and flat and goal_depth(
-                net.unknown, _seed_cells(net, bu)) <= ND_DEPTH_LIMIT)
+            use_nd = "lu" not in net._cache and flat and goal_depth(
+                net.unknown, _seed_cells(net, bu)) <= ND_DEPTH_LIMIT
         else:
             use_nd = factorization == "nested-dissection"
         if use_nd:
-            nd = net._cache.get("nd")
-            if nd is None:
-                nd = factor_network(net, workers=workers)
-                net._cache["nd"] = nd
-            x = nd.solve(bu)
+            x = solve_network_nd(net, bu, workers=workers)
             used = "nested-dissection"
         else:
             lu = _superlu(net, A)

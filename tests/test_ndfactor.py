@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import resistgrid as rg
-from resistgrid._ndfactor import factor_network, goal_depth, nd_factor
+from resistgrid._ndfactor import factor_network, goal_depth, nd_factor, nd_solve
 from resistgrid.exceptions import GridError
 
 
@@ -42,9 +42,9 @@ def _system(unk, gx, gy, leak):
     return A[keep][:, keep].tocsc(), d
 
 
-def _random_problem(h, w, seed, holes, decades):
+def _random_problem(h, w, seed, holes, decades, keep=True):
     rng = np.random.default_rng(seed)
-    unk = rng.random((h, w)) >= holes
+    unk = (rng.random((h, w)) >= holes) & keep
     gx = 10.0 ** rng.uniform(-decades, decades, (h, w - 1))
     gy = 10.0 ** rng.uniform(-decades, decades, (h - 1, w))
     # every unknown leaks to a 0 V rail (so no piece floats), some cells a lot
@@ -73,6 +73,10 @@ def test_matches_superlu_entry_by_entry(h, w, seed, holes, decades, leaf):
     # only the pivots' cancellation (diagonal over leak) can enlarge, in both
     assert (x > 0).all()
     np.testing.assert_allclose(x, ref, rtol=max(1e-12, 1e-14 * dominance))
+    # the one-right-hand-side route (forward substitution fused, no inverses)
+    y = nd_solve(unk, d, gx, gy, b, leaf=leaf)
+    assert (y > 0).all()
+    np.testing.assert_allclose(y, ref, rtol=max(1e-12, 1e-14 * dominance))
 
 
 @settings(deadline=None, max_examples=15)
@@ -85,6 +89,22 @@ def test_threads_give_the_same_numbers(seed, workers):
     many = nd_factor(unk, d, gx, gy, workers=workers)
     assert np.array_equal(one._r[0], many._r[0])
     assert np.array_equal(one.solve(b), many.solve(b))
+    assert np.array_equal(nd_solve(unk, d, gx, gy, b, workers=1),
+                          nd_solve(unk, d, gx, gy, b, workers=workers))
+
+
+def test_wall_separators():
+    # full walls become separators with no unknowns, on fronts large enough
+    # for the BLAS route (the wall row splits both halves of the first cut)
+    keep = np.ones((131, 262), bool)
+    keep[65, :] = False
+    keep[:, 130] = False
+    unk, d, gx, gy, A, _ = _random_problem(131, 262, 5, 0.05, 1.0, keep)
+    b = np.random.default_rng(3).random(A.shape[0])
+    ref = spla.spsolve(A, b)
+    for x in (nd_factor(unk, d, gx, gy, workers=2).solve(b),
+              nd_solve(unk, d, gx, gy, b, workers=2)):
+        np.testing.assert_allclose(x, ref, rtol=1e-11)
 
 
 def test_chain_is_linear_and_corners_are_exact():
