@@ -104,24 +104,15 @@ def _front_of(unk, a, b, p, q, axis, cut, out, start, write):
     cells: its interior, then the unknowns on the row above, the row below,
     the column to the left and the column to the right of its box."""
     h, w = unk.shape
+    # the interior: the whole box of a leaf, the separator's column or row
+    ia, ja, ip, iq = a, b, p, q
+    if axis == 1:
+        ja, iq = b + cut, 1
+    elif axis == 0:
+        ia, ip = a + cut, 1
     c = 0
-    if axis == -1:
-        for i in range(a, a + p):
-            for j in range(b, b + q):
-                if unk[i, j]:
-                    if write:
-                        out[start + c] = i * w + j
-                    c += 1
-    elif axis == 1:
-        j = b + cut
-        for i in range(a, a + p):
-            if unk[i, j]:
-                if write:
-                    out[start + c] = i * w + j
-                c += 1
-    else:
-        i = a + cut
-        for j in range(b, b + q):
+    for i in range(ia, ia + ip):
+        for j in range(ja, ja + iq):
             if unk[i, j]:
                 if write:
                     out[start + c] = i * w + j

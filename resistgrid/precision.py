@@ -280,7 +280,7 @@ def solve_robust(
         The factorisation of the first, whole-grid solve.
         ``"nested-dissection"`` (2-D grids without periodic axes): dense
         Schur complements over a geometric dissection, on ``workers``
-        threads (:func:`resistgrid._ndfactor.nd_factor`).  ``"superlu"``:
+        threads (:func:`resistgrid._ndfactor.nd_solve`).  ``"superlu"``:
         SuperLU's sparse LU, whose factors the extended substitutions read.
         ``"auto"``: the nested dissection where it applies and every
         goal-connected cell is at most :data:`ND_DEPTH_LIMIT` steps from a

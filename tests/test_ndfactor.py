@@ -126,20 +126,6 @@ def test_goal_depth():
     assert goal_depth(unk, np.zeros_like(unk)) == -1
 
 
-def test_deep_corridor_keeps_every_digit():
-    # u_j = sinh(lam (L + 1 - j)) / sinh(lam L), cosh(lam) = 2; u_L ~ 1e-229
-    length = 400
-    g = rg.gallery.corridor(length)
-    f = rg.solve_robust(g, factorization="nested-dissection")
-    assert f.info["factorization"] == "nested-dissection"
-    lam = np.arccosh(2.0)
-    j = np.arange(1, length + 1)
-    exact = (np.log(-np.expm1(-2 * lam * (length + 1 - j))) + lam * (length + 1 - j)
-             - np.log(-np.expm1(-2 * lam * length)) - lam * length)
-    np.testing.assert_allclose(f.log_u[1, 1:length + 1], exact, rtol=1e-12, atol=1e-12)
-    assert f.relative_residual < 1e-12
-
-
 def test_underflow_falls_back_to_the_extended_substitutions():
     g = rg.gallery.corridor(1200)                   # u_1200 ~ 1e-686
     f = rg.solve_robust(g)

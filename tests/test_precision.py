@@ -23,12 +23,16 @@ def _complementary(grid):
         return rg.solve(grid, method="direct", high=0.0, low=1.0)
 
 
-@pytest.mark.parametrize("length", [50, 1200])
-def test_one_cell_corridor_matches_the_analytic_decay(length):
+@pytest.mark.parametrize("length, factorization", [
+    (50, "auto"), (400, "nested-dissection"), (1200, "auto")])
+def test_one_cell_corridor_matches_the_analytic_decay(length, factorization):
     # 4 u_j = u_{j-1} + u_{j+1}, u = 1 at the goal (column 1), 0 at the end wall:
-    # u_j = sinh(lam (L + 1 - j)) / sinh(lam L), cosh(lam) = 2
+    # u_j = sinh(lam (L + 1 - j)) / sinh(lam L), cosh(lam) = 2; u_400 ~ 1e-229 is
+    # still float64 for the nested dissection, u_1200 ~ 1e-686 needs the extended route
     g = rg.gallery.corridor(length)
-    f = rg.solve_robust(g)
+    f = rg.solve_robust(g, factorization=factorization)
+    assert f.info["factorization"] == ("nested-dissection+superlu" if length > 600
+                                       else "nested-dissection")
     lam = np.arccosh(2.0)
     j = np.arange(1, length + 1)
     exact = (np.log(-np.expm1(-2 * lam * (length + 1 - j))) + lam * (length + 1 - j)
