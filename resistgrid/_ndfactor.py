@@ -32,16 +32,31 @@ _popts = dict(_opts, parallel=True)
 _BLAS_FRONT = 64
 
 
+@njit(inline="always", **_opts)
+def _fewest(csum, a, b, p, q):
+    """The offset ``m`` of the column ``b + m`` of the box (rows ``a`` to
+    ``a + p``, ``q`` columns) with the fewest unknowns, within an eighth of
+    ``q`` from the middle (nearest the middle on ties); ``csum[i, j]``
+    counts the unknowns of column ``j`` in rows ``< i``."""
+    r = q // 8
+    mid = (q - 1) // 2
+    best, best_n = mid, csum[a + p, b + mid] - csum[a, b + mid]
+    for m in range(max(1, mid - r), min(q - 2, mid + r) + 1):
+        c = csum[a + p, b + m] - csum[a, b + m]
+        if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
+            best, best_n = m, c
+    return best
+
+
 @njit(**_opts)
-def _tree(h, w, leaf, colsum, rowsum):
+def _tree(h, w, leaf, colsum, rowsum_t):
     """Recursive bisection of an ``h`` x ``w`` box; returns node arrays in
     pre-order (a parent before its children).
 
     A box is cut across its longer side by the line, within an eighth of
-    the side from the middle, that holds the fewest unknowns
-    (``colsum[i, j]``: unknowns of column ``j`` in rows ``< i``;
-    ``rowsum[i, j]``: of row ``i`` in columns ``< j``), so walls become
-    separators."""
+    the side from the middle, that holds the fewest unknowns, so walls
+    become separators (``colsum``: the column counts of :func:`_fewest`;
+    ``rowsum_t``: the same for the transposed mask)."""
     cap = h * w + 1  # every node owns at least one cell
     y0 = np.empty(cap, np.int64)
     x0 = np.empty(cap, np.int64)
@@ -65,25 +80,11 @@ def _tree(h, w, leaf, colsum, rowsum):
             cut[k] = -1
             continue
         if q >= p:
-            r = q // 8
-            mid = (q - 1) // 2
-            best, best_n = mid, colsum[a + p, b + mid] - colsum[a, b + mid]
-            for m in range(max(1, mid - r), min(q - 2, mid + r) + 1):
-                c = colsum[a + p, b + m] - colsum[a, b + m]
-                if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
-                    best, best_n = m, c
-            m = best
+            m = _fewest(colsum, a, b, p, q)
             axis[k], cut[k] = 1, m
             boxes = ((a, b, p, m), (a, b + m + 1, p, q - m - 1))
         else:
-            r = p // 8
-            mid = (p - 1) // 2
-            best, best_n = mid, rowsum[a + mid, b + q] - rowsum[a + mid, b]
-            for m in range(max(1, mid - r), min(p - 2, mid + r) + 1):
-                c = rowsum[a + m, b + q] - rowsum[a + m, b]
-                if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
-                    best, best_n = m, c
-            m = best
+            m = _fewest(rowsum_t, b, a, q, p)
             axis[k], cut[k] = 0, m
             boxes = ((a, b, m, q), (a + m + 1, b, p - m - 1, q))
         for s in range(2):
@@ -548,6 +549,26 @@ def _chunks(nodes, fsize, workers):
     return np.concatenate([[0], cuts, [nodes.size]]).astype(np.int64)
 
 
+def _boundary_offsets(nodes, nb):
+    """Offsets of each node's boundary contributions in a level's buffer."""
+    dptr = np.zeros(nodes.size + 1, np.int64)
+    np.cumsum(nb[nodes], out=dptr[1:])
+    return dptr
+
+
+def _back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt):
+    """Back substitution over the levels, root first: the solution over cells."""
+    fsize = np.diff(ptr)
+    x = np.zeros_like(z)
+    for nodes in reversed(levels):
+        chunks = _chunks(nodes, fsize, nt)
+        if chunks.size > 2:
+            _backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x)
+        else:
+            _backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x)
+    return x
+
+
 class NDFactor:
     """A nested-dissection factorisation of a 2-D five-point M-matrix.
 
@@ -585,15 +606,13 @@ class NDFactor:
         b = np.zeros(flat.size)
         b[flat] = rhs
         z = np.zeros_like(b)
-        x = np.zeros_like(b)
         fsize = np.diff(ptr)
         nb = fsize - nint
         with thread_budget(self._workers) as nt:
             for nodes in self._levels:
-                dptr = np.zeros(nodes.size + 1, np.int64)
-                np.cumsum(nb[nodes], out=dptr[1:])
+                dptr = _boundary_offsets(nodes, nb)
                 delta = np.empty(dptr[-1])
-                fmax = int(fsize[nodes].max()) if nodes.size else 0
+                fmax = int(fsize[nodes].max())
                 chunks = _chunks(nodes, fsize, nt)
                 if chunks.size > 2:
                     _forward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, b, z, delta,
@@ -602,12 +621,7 @@ class NDFactor:
                     _forward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, b, z,
                                    delta, dptr, fmax)
                 _scatter(nodes, ptr, cells, nint, delta, dptr, b)
-            for nodes in reversed(self._levels):
-                chunks = _chunks(nodes, fsize, nt)
-                if chunks.size > 2:
-                    _backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x)
-                else:
-                    _backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x)
+            x = _back_substitute(self._levels, ptr, cells, nint, r_store, r_ptr, z, nt)
         return x[flat]
 
 
@@ -685,9 +699,9 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
                  direct_memory_estimate(int(unk.sum()), 2) / 3 + 96.0 * h * w)
     colsum = np.zeros((h + 1, w), np.int64)
     np.cumsum(unk, axis=0, out=colsum[1:])
-    rowsum = np.zeros((h, w + 1), np.int64)
-    np.cumsum(unk, axis=1, out=rowsum[:, 1:])
-    y0, x0, hy, hx, axis, cut, kids, depth = _tree(h, w, int(leaf), colsum, rowsum)
+    rowsum_t = np.zeros((w + 1, h), np.int64)
+    np.cumsum(unk.T, axis=0, out=rowsum_t[1:])
+    y0, x0, hy, hx, axis, cut, kids, depth = _tree(h, w, int(leaf), colsum, rowsum_t)
     ptr, cells, nint = _fronts(unk, y0, x0, hy, hx, axis, cut)
     fsize = np.diff(ptr)
     nb = fsize - nint
@@ -722,9 +736,8 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
             u_out = u_bufs[lev % 2][:off[-1]]
             fmax = int(fsize[nodes].max())
             chunks = _chunks(nodes, fsize, nt)
-            dptr = np.zeros(nodes.size + 1, np.int64)
-            if fused:
-                np.cumsum(nb[nodes], out=dptr[1:])
+            dptr = (_boundary_offsets(nodes, nb) if fused
+                    else np.zeros(nodes.size + 1, np.int64))
             delta = np.empty(dptr[-1])
             args = (ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child_u, child_uptr,
                     u_out, u_ptr, r_store, r_ptr, fmax, fused, cells, b, z, delta, dptr)
@@ -738,14 +751,8 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     fronts = (ptr, cells, nint)
     if not fused:
         return NDFactor(unk, fronts, r_store, r_ptr, levels, workers), None
-    x = np.zeros_like(b)
     with thread_budget(workers) as nt:
-        for nodes in reversed(levels):
-            chunks = _chunks(nodes, fsize, nt)
-            if chunks.size > 2:
-                _backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x)
-            else:
-                _backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x)
+        x = _back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt)
     return None, x[unk.ravel()]
 
 

@@ -29,7 +29,7 @@ from .field import Field
 from .grid import GOAL, Grid
 from .network import BCS, WALLS, Network, build_network, pair_indices
 from .paths import goal_connected
-from .solvers._direct import factorize
+from .solvers._direct import cached_factorization, factorize
 
 __all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "ND_DEPTH_LIMIT", "SCHEMES", "RobustField",
            "level_scheme", "solve_robust"]
@@ -224,15 +224,6 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
     return Lr, sizes
 
 
-def _superlu(net: Network, A):
-    """The network's cached SuperLU factorisation (made on first use)."""
-    lu = net._cache.get("lu")
-    if lu is None:
-        lu = factorize(A, net.ndim)
-        net._cache["lu"] = lu
-    return lu
-
-
 def _seed_cells(net: Network, bu: np.ndarray) -> np.ndarray:
     """The unknowns joined to a goal, as a grid mask."""
     seeds = np.zeros(net.size, dtype=bool)
@@ -380,12 +371,12 @@ def solve_robust(
             x = solve_network_nd(net, bu, workers=workers)
             used = "nested-dissection"
         else:
-            lu = _superlu(net, A)
+            lu = cached_factorization(A, net._cache, net.ndim)
             x = lu.solve(bu)
             used = "superlu"
         Lr = None
         if scheme == "extended" and not (x[conn] > tau).all():
-            Lr = extended_lu_solve(_superlu(net, A), bu)
+            Lr = extended_lu_solve(cached_factorization(A, net._cache, net.ndim), bu)
             used += "+superlu" if use_nd else ""
         if Lr is None:
             # float64 reaches every connected cell (the first level of both

@@ -7,7 +7,7 @@ import scipy.sparse.linalg as spla
 
 from .._validation import check_memory
 
-__all__ = ["direct_memory_estimate", "solve_direct"]
+__all__ = ["cached_factorization", "direct_memory_estimate", "factorize", "solve_direct"]
 
 
 def direct_memory_estimate(n_unknowns: int, ndim: int) -> float:
@@ -46,15 +46,22 @@ def factorize(A, ndim: int):
                      relax=1, panel_size=1, options={"SymmetricMode": True})
 
 
-def solve_direct(A, b, *, cache: dict | None = None, ndim: int = 2):
-    """Solve ``A x = b``; the factorisation is kept in ``cache`` for reuse.
-
-    Returns ``(x, info)`` with ``info`` a dict of iterations (0) and history.
-    """
+def cached_factorization(A, cache: dict | None, ndim: int):
+    """:func:`factorize` ``A``, or the factorisation kept in ``cache["lu"]``
+    (stored there on first use)."""
     lu = None if cache is None else cache.get("lu")
     if lu is None:
         lu = factorize(A, ndim)
         if cache is not None:
             cache["lu"] = lu
+    return lu
+
+
+def solve_direct(A, b, *, cache: dict | None = None, ndim: int = 2):
+    """Solve ``A x = b``; the factorisation is kept in ``cache`` for reuse.
+
+    Returns ``(x, info)`` with ``info`` a dict of iterations (0) and history.
+    """
+    lu = cached_factorization(A, cache, ndim)
     x = lu.solve(np.asarray(b, dtype=np.float64))
     return x, {"iterations": 0, "history": []}
