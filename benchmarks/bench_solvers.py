@@ -97,6 +97,16 @@ def _edited(grid: rg.Grid, fraction: float = 0.01) -> rg.Grid:
     return grid.replace(labels=lab)
 
 
+def _best(fn, repeat: int = 3):
+    """(best seconds of ``repeat`` calls, the last result)."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
 def _relax_budget(net, method, tol, budget):
     """maxiter that fits ``budget`` seconds, from a short timed probe."""
     from resistgrid.solvers._relaxation import relax
@@ -167,21 +177,22 @@ def worker(job: dict) -> dict:
             info = {"iterations": 0}
         elif method == "resolve":
             phi, _, info = solve_network(net, method="multigrid", tol=tol)
+            before = rg.Field(phi=phi, grid=grid, network=net, bc=bc, method="multigrid")
             edited = _edited(grid)
-            t1 = time.perf_counter()
-            cold = rg.solve(edited, bc=bc, method="multigrid", tol=tol)
-            t_cold = time.perf_counter() - t1
-            t1 = time.perf_counter()
-            warm = rg.solve(edited, bc=bc, method="multigrid", tol=tol, x0=phi)
-            t_warm = time.perf_counter() - t1
-            t1 = time.perf_counter()
-            enet = rg.build_network(edited, bc=bc)
-            _ = enet.unknown
-            t_enet = time.perf_counter() - t1
-            out.update(t_cold=t_cold, t_warm=t_warm, t_edit_network=t_enet,
+            mg = dict(bc=bc, method="multigrid", tol=tol)
+            t_cold, cold = _best(lambda: rg.solve(edited, **mg))
+            t_warm, warm = _best(lambda: rg.solve(edited, x0=phi, **mg))
+            t_up, up = _best(lambda: rg.resolve(before, edited, method="multigrid", tol=tol))
+            t_enet, _ = _best(lambda: rg.build_network(edited, bc=bc).unknown)
+            A, b = up.network.reduced_system()
+            res = float(np.linalg.norm(b - A @ up.network.restrict(up.phi)) / np.linalg.norm(b))
+            out.update(t_cold=t_cold, t_warm=t_warm, t_resolve=t_up, t_edit_network=t_enet,
                        it_cold=cold.iterations, it_warm=warm.iterations,
+                       it_resolve=up.iterations, window=up.info.get("window_solves", 0),
+                       resolve_residual=res,
                        edited=float((edited.labels != grid.labels).mean()),
-                       agree=float(np.abs(cold.phi - warm.phi).max()))
+                       agree=float(np.abs(cold.phi - warm.phi).max()),
+                       agree_resolve=float(np.abs(cold.phi - up.phi).max()))
         else:
             phi, _, info = solve_network(net, method=method, tol=tol,
                                          maxiter=job.get("maxiter"), workers=job.get("workers"))
@@ -263,6 +274,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes only (~2 minutes)")
     ap.add_argument("--out", help="also write the markdown table to this file")
     ap.add_argument("--tol", type=float, default=1e-10, help="relative residual (1e-10)")
+    ap.add_argument("--only", help="run only these methods (comma-separated, e.g. resolve); "
+                    "the ratios to spsolve and pyamg then need those in the list too")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -283,6 +296,10 @@ def main(argv=None) -> int:
     big2d = [p for p in main_probs if len(p["shape"]) == 2][-1]
     big3d = [p for p in main_probs if len(p["shape"]) == 3][-1]
     jobs += [(big2d, "resolve")] + ([] if quick else [(big3d, "resolve")])
+    jobs += [(p, "resolve") for p in extra_probs if p["kind"] == "map"]
+    if args.only:
+        keep = set(args.only.split(","))
+        jobs = [(p, m) for p, m in jobs if m in keep]
     for spec, method in jobs:
         ndim = 2 if spec["kind"] == "map" else len(spec["shape"])
         tol = 1e-14 if method == "multigrid-1e-14" else args.tol
@@ -335,20 +352,22 @@ def render(rows: list, bw: float, tol: float) -> str:
             f"{r['iterations']} | {r['residual']:.1e} | {r['lower']:.4f} | "
             f"{r['descent']:.4f} | {_fmt(frac, '.2f')} |")
     if resolve:
-        out += ["", "Re-solve after new obstacles on ~1 % of the cells (multigrid):", "",
-                "| problem | edited | cold `rg.solve` s | iterations | warm (x0) s | "
-                "iterations | speed-up | network build s | speed-up of the solve | max diff |",
-                "|---|---|---|---|---|---|---|---|---|---|"]
+        out += ["", "Re-solve after new obstacles on ~1 % of the cells (multigrid, best of 3):",
+                "", "| problem | edited | cold `rg.solve` s | it. | `rg.solve(x0=)` s | it. | "
+                "x cold | `rg.resolve` s | it. | window | x cold | rel. residual | max diff | "
+                "network build s |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in resolve:
             if "t_cold" not in r:
-                out.append(f"| {r['problem']} | {r.get('skipped', '-')} | | | | | | | | |")
+                out.append(f"| {r['problem']} | {r.get('skipped', '-')} |" + " |" * 12)
                 continue
-            n = r["t_edit_network"]
             out.append(
-                f"| {r['problem']} | {100 * r['edited']:.2f} % | {r['t_cold']:.3f} | "
-                f"{r['it_cold']} | {r['t_warm']:.3f} | {r['it_warm']} | "
-                f"{r['t_cold'] / r['t_warm']:.1f} | {n:.3f} | "
-                f"{(r['t_cold'] - n) / max(r['t_warm'] - n, 1e-9):.1f} | {r['agree']:.1e} |")
+                f"| {r['problem']} | {100 * r['edited']:.2f} % | {r['t_cold']:.4f} | "
+                f"{r['it_cold']} | {r['t_warm']:.4f} | {r['it_warm']} | "
+                f"{r['t_cold'] / r['t_warm']:.1f} | {r['t_resolve']:.4f} | {r['it_resolve']} | "
+                f"{'yes' if r['window'] else 'no'} | {r['t_cold'] / r['t_resolve']:.1f} | "
+                f"{r['resolve_residual']:.1e} | {r['agree_resolve']:.1e} | "
+                f"{r['t_edit_network']:.4f} |")
     return "\n".join(out)
 
 

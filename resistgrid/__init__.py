@@ -24,7 +24,7 @@ from .exceptions import (
 from .field import Field, node_gradient
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
 from .network import Network, build_network, circuit_conductances
-from .solvers import METHODS, solve
+from .solvers import METHODS, resolve, solve
 from .superposition import BlendedField, blend
 
 #: Submodules loaded on first attribute access (keeps ``import resistgrid`` light).
@@ -121,6 +121,7 @@ __all__ = [
     "plan",
     "plotting",
     "precision",
+    "resolve",
     "simulate",
     "solve",
     "solve_robust",

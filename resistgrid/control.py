@@ -883,7 +883,9 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "amg", tol: floa
     New obstacles raise a few nodes to the high rail; the change of the
     solution is harmonic away from them and decays with distance, so the
     previous potential is a start whose residual is confined to their
-    neighbourhood (the wave fronts of the paper's section 8).  Both solves
+    neighbourhood (the wave fronts of the paper's section 8).  The warm
+    solve is :func:`resistgrid.resolve` (the previous network rewired, not
+    built again); the cold one builds the updated grid's network.  Both
     stop at the same relative residual, so the two solutions agree to the
     solver's tolerance.
 
@@ -898,7 +900,7 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "amg", tol: floa
     >>> up.warm_iterations < up.cold_iterations, up.max_difference < 1e-8
     (True, True)
     """
-    from .solvers import METHODS, solve
+    from .solvers import METHODS, resolve, solve
     from .superposition import blend
 
     check_choice("method", method, [m for m in METHODS if m not in ("auto", "direct")])
@@ -909,11 +911,11 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "amg", tol: floa
     k, parts = _components(previous)
     opts = dict(method=method, tol=tol, wall=net.wall, high=net.high, low=net.low)
 
-    def run(x0s):
+    def run():
         fields, its = [], 0
         t0 = time.perf_counter()
-        for (bc, _), x0 in zip(parts, x0s):
-            f = solve(grid, bc=bc, x0=x0, **opts)
+        for bc, _ in parts:
+            f = solve(grid, bc=bc, **opts)
             fields.append(f)
             its += f.iterations
         out = fields[0] if k is None else blend(fields[0], fields[1], k)
@@ -922,10 +924,13 @@ def resolve_field(previous: Field, grid: Grid, *, method: str = "amg", tol: floa
     if method == "amg":
         import pyamg  # noqa: F401  (import time is not solve time)
 
-    warm, warm_it, warm_t = run([phi for _, phi in parts])
+    t0 = time.perf_counter()
+    warm = resolve(previous, grid, method=method, tol=tol)
+    warm_t = time.perf_counter() - t0
+    warm_it = sum(f.iterations for f in ((warm,) if k is None else (warm.dirichlet, warm.neumann)))
     cold, cold_it, cold_t, diff = None, 0, 0.0, float("nan")
     if compare:
-        cold, cold_it, cold_t = run([None] * len(parts))
+        cold, cold_it, cold_t = run()
         diff = float(np.abs(warm.phi - cold.phi).max())
     cells = np.zeros((0, 2), dtype=np.int64) if new_cells is None else np.asarray(new_cells)
     return MapUpdate(grid=grid, field=warm, cold_field=cold, new_cells=cells, method=method,

@@ -34,6 +34,7 @@ __all__ = [
     "Network",
     "build_network",
     "circuit_conductances",
+    "edit_network",
     "pair_indices",
 ]
 
@@ -111,6 +112,10 @@ class Network:
         Voltage of the wall rail.
     labels : int8 array, bc, wall, high, low
         What the network was built from.
+    nominal : bool
+        Whether ``g`` are the grid's own circuit conductances
+        (:func:`circuit_conductances`), not ones given to
+        :func:`build_network`.
     """
 
     shape: tuple[int, ...]
@@ -125,6 +130,7 @@ class Network:
     wall: str = "fixed"
     high: float = 1.0
     low: float = 0.0
+    nominal: bool = True
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -251,6 +257,11 @@ class Network:
     @property
     def n_unknowns(self) -> int:
         return int(self.unknown.sum())
+
+    @cached_property
+    def _plain(self) -> bool:
+        """No floating cells and no flat regions (see :func:`edit_network`)."""
+        return not self.floating.any() and not self.flat_regions()
 
     def flat_regions(self) -> list[int]:
         """Sizes of goal-connected regions that nothing ties to the high rail.
@@ -515,6 +526,9 @@ def build_network(
     conductances : tuple of arrays, optional
         Per-axis pair conductances overriding ``circuit_conductances(grid, bc)``
         (for non-ideal studies); zeros are open edges.
+    warn_flat : bool, keyword-only
+        Warn (:class:`FlatFieldWarning`) about goal-connected regions that
+        nothing ties to the high rail.
 
     Returns
     -------
@@ -572,16 +586,186 @@ def build_network(
         wall=wall,
         high=float(high),
         low=float(low),
+        nominal=conductances is None,
     )
     if warn_flat:
-        flat = net.flat_regions()
-        if flat:
-            warnings.warn(
-                f"{len(flat)} goal-connected region(s) ({sum(flat)} free cells) have no "
-                f"conducting path to a node at a different voltage (bc={bc!r}, "
-                f"wall={wall!r}): their potential is flat and has no gradient; tie them "
-                "to the high rail with a SOURCE cell, wall='fixed', or Dirichlet obstacles",
-                FlatFieldWarning,
-                stacklevel=2,
-            )
+        _warn_flat(net, stacklevel=3)
     return net
+
+
+def _warn_flat(net: Network, stacklevel: int) -> None:
+    flat = net.flat_regions()
+    if flat:
+        warnings.warn(
+            f"{len(flat)} goal-connected region(s) ({sum(flat)} free cells) have no "
+            f"conducting path to a node at a different voltage (bc={net.bc!r}, "
+            f"wall={net.wall!r}): their potential is flat and has no gradient; tie them "
+            "to the high rail with a SOURCE cell, wall='fixed', or Dirichlet obstacles",
+            FlatFieldWarning,
+            stacklevel=stacklevel,
+        )
+
+
+def edit_network(net: Network, grid: Grid, *, warn_flat: bool = True) -> Network | None:
+    """``net`` rewired for ``grid``, whose free cells it built on became
+    obstacles or sources; None for any other edit.
+
+    Parameters
+    ----------
+    net : Network
+        The network of the grid before the edit.
+    grid : Grid
+        The edited grid: same shape, spacing and conductances as the one
+        ``net`` was built from (the caller checks), some free cells now
+        ``OBSTACLE`` or ``SOURCE``.
+    warn_flat : bool, keyword-only
+        As in :func:`build_network`.
+
+    Returns
+    -------
+    Network or None
+        ``net`` itself if no label changed.  For nominal conductances the
+        same arrays, bit for bit, as ``build_network(grid)`` with ``net``'s
+        options would give; custom conductances are kept and rewired alike.
+
+    Notes
+    -----
+    The edited cells become fixed nodes at the high rail; under
+    ``bc="neumann"`` the new obstacles' edges and wall links open as well.
+    Only arrays that change are copied: the cost is a few passes over the
+    cells instead of the network's construction.
+
+    Under ``bc="dirichlet"``, if ``net`` has no floating cell and no flat
+    region, neither has the edited network, so its connectivity analysis is
+    skipped: a piece of free cells that the new fixed nodes cut off from
+    every old anchor was joined to the rest through a conducting edge into
+    one of them, which now anchors it at the high rail; the other pieces
+    keep an old anchor.  A flat region (anchored at the low rail only)
+    cannot appear for the same reason: every new anchor is at the high rail.
+    """
+    old = net.labels.reshape(-1)
+    new = grid.labels.reshape(-1)
+    changed = np.flatnonzero(old != new)
+    if changed.size == 0:
+        return net
+    now = new[changed]
+    obstacle = now == OBSTACLE
+    if not ((old[changed] == FREE) & (obstacle | (now == SOURCE))).all():
+        return None
+    fixed = net.fixed.copy()
+    fixed.reshape(-1)[changed] = True
+    v_fixed = np.array(net.v_fixed, dtype=np.float64)
+    v_fixed.reshape(-1)[changed] = net.high
+    g, g_wall = net.g, net.g_wall
+    if net.bc == "neumann" and obstacle.any():
+        g, g_wall = _open_edges(net, np.unravel_index(changed[obstacle], net.shape))
+    out = Network(shape=net.shape, periodic=net.periodic, g=g, g_wall=g_wall, fixed=fixed,
+                  v_fixed=v_fixed, v_wall=net.v_wall, labels=grid.labels, bc=net.bc,
+                  wall=net.wall, high=net.high, low=net.low, nominal=net.nominal)
+    if net.bc == "dirichlet" and net._plain:
+        out.__dict__["floating"] = np.zeros(net.shape, dtype=bool)
+        out.__dict__["unknown"] = ~fixed
+        out.__dict__["_plain"] = True
+    elif warn_flat:
+        _warn_flat(out, stacklevel=3)
+    return out
+
+
+def window_network(net: Network, phi: np.ndarray, lo, hi) -> tuple[Network, tuple]:
+    """The circuit of the cells in the box ``[lo, hi)``, its surroundings held
+    at ``phi``.
+
+    Parameters
+    ----------
+    net : Network
+    phi : ndarray of the network's shape
+        The potential that the layer of cells around the box is held at.
+    lo, hi : sequences of int
+        The box, per axis; a periodic axis must be covered whole.
+
+    Returns
+    -------
+    window : Network
+        The box and the layer of cells around it (where the grid has one),
+        that layer fixed at ``phi``; the grid's own fixed nodes keep their
+        voltages, and the wall stays where the box meets it.
+    where : tuple of slices
+        Where the window's cells sit in the network's cells.
+
+    Notes
+    -----
+    At the box's unknowns the window's Kirchhoff equations are the
+    network's, with the neighbours outside the box known: solving it
+    corrects ``phi`` inside the box, the rest of the grid held still.
+    """
+    nd = net.ndim
+    where, inner = [], []
+    for a in range(nd):
+        n = net.shape[a]
+        if net.periodic[a] and (lo[a] > 0 or hi[a] < n):
+            raise GridError(f"the window must cover periodic axis {a} whole; got "
+                            f"[{lo[a]}, {hi[a]}) of {n}")
+        start, stop = max(int(lo[a]) - 1, 0), min(int(hi[a]) + 1, n)
+        where.append(slice(start, stop))
+        inner.append(slice(int(lo[a]) - start, int(hi[a]) - start))
+    where, inner = tuple(where), tuple(inner)
+    shape = tuple(s.stop - s.start for s in where)
+    frame = np.ones(shape, dtype=bool)
+    frame[inner] = False
+    own = net.fixed[where]
+    fixed = own | frame
+    v_fixed = np.where(own, net.v_fixed[where], np.where(frame, phi[where], 0.0))
+    g, g_wall = [], []
+    for a in range(nd):
+        cut = list(where)
+        if not net.periodic[a]:
+            cut[a] = slice(where[a].start, where[a].stop - 1)
+        g.append(np.ascontiguousarray(net.g[a][tuple(cut)]))
+        pair = net.g_wall[a]
+        if pair is None:
+            g_wall.append(None)
+            continue
+        face = list(where)
+        face[a] = slice(0, 1)
+        none = np.zeros(shape[:a] + (1,) + shape[a + 1:])
+        g_wall.append((pair[0][tuple(face)] if where[a].start == 0 else none,
+                       pair[1][tuple(face)] if where[a].stop == net.shape[a] else none))
+    window = Network(shape=shape, periodic=net.periodic, g=tuple(g), g_wall=tuple(g_wall),
+                     fixed=fixed, v_fixed=v_fixed, v_wall=net.v_wall, labels=net.labels[where],
+                     bc=net.bc, wall=net.wall, high=net.high, low=net.low, nominal=False)
+    return window, where
+
+
+def _open_edges(net: Network, cells: tuple[np.ndarray, ...]) -> tuple[tuple, tuple]:
+    """Copies of ``net.g`` and ``net.g_wall`` with every edge and wall link of
+    ``cells`` (one index array per axis) open, as :func:`circuit_conductances`
+    and the wall wiring treat obstacles under ``bc="neumann"``."""
+    g, g_wall = [], []
+    for a, ga in enumerate(net.g):
+        n = net.shape[a]
+        ga = ga.copy()
+        c = cells[a]
+        for pair, ok in ((c, None), (c - 1, c >= 1)):  # the pairs (c, c+1) and (c-1, c)
+            if net.periodic[a]:
+                idx, keep = pair % n, slice(None)
+            else:
+                keep = (pair < n - 1) if ok is None else ok
+                idx = pair[keep]
+            at = list(cells)
+            at = [v[keep] for v in at]
+            at[a] = idx
+            ga[tuple(at)] = 0.0
+        g.append(ga)
+        pair = net.g_wall[a]
+        if pair is None or net.wall != "fixed":
+            g_wall.append(pair)
+            continue
+        faces = []
+        for gw, on in ((pair[0], c == 0), (pair[1], c == n - 1)):
+            gw = gw.copy()
+            at = [v[on] for v in cells]
+            at[a] = np.zeros(int(on.sum()), dtype=np.intp)
+            gw[tuple(at)] = 0.0
+            faces.append(gw)
+        g_wall.append(tuple(faces))
+    return tuple(g), tuple(g_wall)

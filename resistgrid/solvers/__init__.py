@@ -11,7 +11,7 @@ from .._validation import check_choice, check_tol, check_workers
 from ..exceptions import GridError
 from ..field import Field
 from ..grid import Grid
-from ..network import Network, build_network
+from ..network import Network, build_network, edit_network
 from ._amg import solve_amg
 from ._direct import direct_memory_estimate, solve_direct
 from ._multigrid import Hierarchy, build_hierarchy, solve_multigrid
@@ -26,6 +26,7 @@ __all__ = [
     "colouring",
     "direct_memory_estimate",
     "optimal_omega",
+    "resolve",
     "solve",
     "solve_network",
 ]
@@ -106,8 +107,14 @@ def solve_network(
     x0=None,
     omega: float | None = None,
     workers: int | None = None,
+    window: tuple | None = None,
 ) -> tuple[np.ndarray, str, dict]:
-    """Solve a built network; returns ``(phi, method_used, info)``."""
+    """Solve a built network; returns ``(phi, method_used, info)``.
+
+    The options are :func:`solve`'s; ``window`` (the multigrid's, see
+    :func:`resistgrid.solvers._multigrid.solve_multigrid`) is a box of cells
+    to solve first, from ``x0``, where an edit changed the grid.
+    """
     check_choice("method", method, METHODS)
     tol = check_tol(tol)
     workers = check_workers(workers)
@@ -124,7 +131,7 @@ def solve_network(
         return phi, method, info
     if method == "multigrid":
         phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor,
-                                    workers=workers)
+                                    workers=workers, window=window if x0 is not None else None)
         return phi, method, info
     A, b = net.reduced_system()
     if method == "direct":
@@ -252,6 +259,149 @@ keyword-only
         grid=grid,
         network=network,
         bc=bc,
+        method=used,
+        iterations=int(info.get("iterations", 0)),
+        residual_history=list(info.get("history", [])),
+        info=info,
+    )
+
+
+def _same_circuit(a: Grid, b: Grid) -> bool:
+    """Whether two grids of one shape have the same periodic axes, spacing
+    and conductances (so that only their labels can differ)."""
+    if a.periodic != b.periodic or a.spacing != b.spacing:
+        return False
+    ca, cb = a.conductance, b.conductance
+    if isinstance(ca, float) or isinstance(cb, float):
+        return ca == cb
+    return all(np.array_equal(x, y) for x, y in zip(ca, cb))
+
+
+#: Cells around the bounding box of an edit that :func:`resolve` solves
+#: first (per side), and the largest share of the grid such a window may
+#: take; the change of a cluttered map's potential above 1e-10 stays within
+#: a few tens of cells of a contact patch (benchmarks/README.md).
+WINDOW_MARGIN = 32
+WINDOW_SHARE_MAX = 0.125
+
+
+def _edit_window(before: Grid, after: Grid) -> tuple | None:
+    """The box ``(lo, hi)`` around the cells whose label changed, widened by
+    ``WINDOW_MARGIN`` (periodic axes whole); None where no cell changed, the
+    grid has more than three axes or the box would exceed
+    ``WINDOW_SHARE_MAX`` of the cells."""
+    if after.ndim > 3:
+        return None
+    changed = before.labels != after.labels
+    lo, hi = [], []
+    for a in range(after.ndim):
+        n = after.shape[a]
+        hit = np.flatnonzero(changed.any(axis=tuple(b for b in range(after.ndim) if b != a)))
+        if hit.size == 0:
+            return None
+        if after.periodic[a]:
+            lo.append(0)
+            hi.append(n)
+        else:
+            lo.append(max(int(hit[0]) - WINDOW_MARGIN, 0))
+            hi.append(min(int(hit[-1]) + 1 + WINDOW_MARGIN, n))
+    if np.prod([b - a for a, b in zip(lo, hi)]) > WINDOW_SHARE_MAX * after.size:
+        return None
+    return tuple(lo), tuple(hi)
+
+
+def resolve(
+    previous: Field,
+    grid: Grid,
+    *,
+    method: str = "auto",
+    tol: float = 1e-10,
+    maxiter: int | None = None,
+    omega: float | None = None,
+    workers: int | None = None,
+) -> Field:
+    """Solve an edited grid again, from a previous field and with its circuit.
+
+    Parameters
+    ----------
+    previous : Field or BlendedField
+        The solution before the edit (a blend is solved again component by
+        component and blended with the same ``k``).
+    grid : Grid
+        The edited grid: the same shape; new obstacles from contact, say.
+    method, tol, maxiter, omega, workers : keyword-only
+        As in :func:`solve`; iterative methods start from ``previous``.
+
+    Returns
+    -------
+    Field
+        The same potential as ``solve(grid, ...)`` with ``previous``'s
+        boundary condition, wall and rails, to the solver's tolerance.
+
+    Raises
+    ------
+    GridError
+        If ``previous`` is not a field, ``grid`` has another shape, or
+        ``previous`` was solved on custom conductances and the edit is not
+        one of new obstacles or sources (its conductances could not be
+        rebuilt).
+
+    Notes
+    -----
+    Where the edit turns free cells into obstacles or sources on a grid of
+    the same spacing and conductances, the previous network is rewired
+    (:func:`resistgrid.network.edit_network`) instead of built again, and
+    the multigrid checks the start's residual on the fine level before it
+    builds any coarse level: an edit whose change of the potential stays
+    below the tolerance (far from the goal on a cluttered map, where the
+    potential already sits at the high rail) costs a few passes over the
+    cells.  Any other edit builds the network afresh.  The potential
+    itself changes everywhere an edit drains current, so an iterative
+    solve still has to reach the tolerance over the whole grid
+    (``benchmarks/README.md`` measures how much of the grid).
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> g = rg.gallery.room(24)
+    >>> f = rg.solve(g, method="multigrid")
+    >>> mask = np.zeros(g.shape, bool); mask[10:14, 10] = True
+    >>> edited = g.with_obstacles(mask)
+    >>> up = rg.resolve(f, edited, method="multigrid")
+    >>> cold = rg.solve(edited, method="multigrid")
+    >>> up.iterations < cold.iterations, bool(np.abs(up.phi - cold.phi).max() < 1e-8)
+    (True, True)
+    """
+    from ..superposition import BlendedField, blend
+
+    opts = dict(method=method, tol=tol, maxiter=maxiter, omega=omega, workers=workers)
+    if isinstance(previous, BlendedField) and previous.dirichlet is not None:
+        return blend(resolve(previous.dirichlet, grid, **opts),
+                     resolve(previous.neumann, grid, **opts), previous.k)
+    if not isinstance(previous, Field):
+        raise GridError(f"previous must be a Field or BlendedField; got {type(previous).__name__}")
+    if not isinstance(grid, Grid):
+        raise GridError(f"grid must be a Grid; got {type(grid).__name__}")
+    if tuple(grid.shape) != tuple(previous.grid.shape):
+        raise GridError(f"grid must have the previous field's shape {previous.grid.shape}; "
+                        f"got {grid.shape}")
+    check_choice("method", method, METHODS)
+    old = previous.network
+    net = edit_network(old, grid) if _same_circuit(previous.grid, grid) else None
+    window = None if net is None else _edit_window(previous.grid, grid)
+    if net is None:
+        if not old.nominal:
+            raise GridError(
+                "grid may only add obstacles or sources to a field solved on custom "
+                "conductances (same spacing and conductances); got another edit — build "
+                "the new network with rg.build_network(grid, conductances=...) and solve it")
+        net = build_network(grid, bc=old.bc, wall=old.wall, high=old.high, low=old.low)
+    phi, used, info = solve_network(net, x0=previous.phi, window=window, **opts)
+    return Field(
+        phi=phi,
+        grid=grid,
+        network=net,
+        bc=old.bc,
         method=used,
         iterations=int(info.get("iterations", 0)),
         residual_history=list(info.get("history", [])),

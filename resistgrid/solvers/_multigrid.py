@@ -36,7 +36,7 @@ from ..network import Network, _axis_slice
 from . import _kernels as K
 from ._direct import factorize
 
-__all__ = ["Hierarchy", "build_hierarchy", "solve_multigrid", "thread_budget"]
+__all__ = ["Hierarchy", "build_hierarchy", "fine_level", "solve_multigrid", "thread_budget"]
 
 #: Graph levels with at most this many nodes are solved directly (dense).
 COARSEST = 300
@@ -495,7 +495,7 @@ class Hierarchy:
         self.alpha_coarse = float(alpha_coarse)
         self.gamma = int(gamma)
         self.structured = net.ndim <= 3
-        fine = GridLevel.from_network(net).cropped() if self.structured else _graph_fine(net)
+        fine = fine_level(net)
         # Splits of blocks only matter across open edges: where every edge of
         # the unknowns conducts, the pieces of a split block are each tied to
         # the fixed nodes between them, and plain blocks serve as well.
@@ -595,6 +595,20 @@ class Hierarchy:
         return F.prolong_sweep(z, r, ec, self.alpha, workers=workers)
 
 
+def fine_level(net: Network) -> GridLevel | GraphLevel:
+    """The finest level of ``net``'s hierarchy, built once and cached on the
+    network: a solve from a start that already meets its tolerance needs it
+    (the residual) but no coarse level."""
+    h = net._cache.get("multigrid")
+    if h is not None:
+        return h.fine
+    fine = net._cache.get("multigrid-fine")
+    if fine is None:
+        fine = GridLevel.from_network(net).cropped() if net.ndim <= 3 else _graph_fine(net)
+        net._cache["multigrid-fine"] = fine
+    return fine
+
+
 def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
     """The multigrid hierarchy of ``net``, built once and cached on the network.
 
@@ -612,12 +626,11 @@ def _shape3(shape) -> tuple[int, int, int]:
     return (1,) * (3 - len(shape)) + tuple(int(n) for n in shape)
 
 
-def _fine_vectors(net: Network, h: Hierarchy, x0, shift: float):
-    """Right-hand side, start vector and leak in the fine level's layout, for
-    the unknowns ``y = phi - shift``."""
+def _fine_vectors(net: Network, F, x0, shift: float):
+    """Right-hand side, start vector and leak in the layout of the fine level
+    ``F``, for the unknowns ``y = phi - shift``."""
     unk = net.unknown
-    F = h.fine
-    if h.structured:
+    if net.ndim <= 3:
         shape3 = _shape3(net.shape)
         box = F.box
         b = np.empty(F.shape3)
@@ -680,6 +693,7 @@ def solve_multigrid(
     x0: np.ndarray | None = None,
     floor: float | None = None,
     workers: int = 1,
+    window: tuple | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Multigrid-preconditioned conjugate gradients for the reduced system.
 
@@ -703,6 +717,13 @@ def solve_multigrid(
         as on one thread up to the order of the sums.  One thread is used in
         a forked child process, and while another Python thread runs a
         threaded solve.
+    window : (lo, hi), optional, keyword-only
+        A box of cells (per-axis bounds) that holds the start's residual:
+        the cells an edit changed, with a margin.  Where the start misses
+        the tolerance, the box is solved first with the rest of the grid
+        held at ``x0`` (:func:`resistgrid.network.window_network`), then the
+        whole grid from there.  It changes the start only: the result meets
+        the same tolerance.
 
     Returns
     -------
@@ -711,8 +732,9 @@ def solve_multigrid(
         the high rail).
     info : dict
         ``iterations``, ``history`` (relative residual per iteration),
-        ``converged``, ``levels`` (the hierarchy's sizes), ``workers`` (the
-        threads used).
+        ``converged``, ``levels`` (the hierarchy's sizes; the fine level's
+        alone where the start met the tolerance and no coarse level was
+        built), ``workers`` (the threads used).
 
     Notes
     -----
@@ -723,23 +745,34 @@ def solve_multigrid(
     :math:`|y|` there.
     """
     with thread_budget(workers) as nt:
-        return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=nt)
+        return _solve(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor, workers=nt,
+                      window=window)
 
 
-def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.ndarray, dict]:
-    """:func:`solve_multigrid` on exactly ``workers`` threads."""
-    h = build_hierarchy(net)
+#: A window's solve aims at this fraction of the whole grid's tolerance (its
+#: residual adds to that of the cells around it), in at most this many cycles.
+WINDOW_SHARE = 0.3
+WINDOW_MAXITER = 25
+
+
+def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
+           norm: float | None = None, warn: bool = True) -> tuple[np.ndarray, dict]:
+    """:func:`solve_multigrid` on exactly ``workers`` threads.  ``norm``, if
+    given, replaces ``||b||`` as the residual's scale (a window's solve is
+    measured against the whole grid's); ``warn=False`` keeps a missed
+    tolerance quiet."""
+    F = fine_level(net)
     shift = float(net.high)
-    b, y, leak = _fine_vectors(net, h, x0, shift)
-    F = h.fine
+    b, y, leak = _fine_vectors(net, F, x0, shift)
     r = np.empty_like(b)
     q = np.empty_like(b)
     z = np.empty_like(b)
     p = np.empty_like(b)
     np.multiply(leak, shift, out=q)  # b of the potential itself: b + shift * leak
     q += b
-    bphi_norm = float(np.linalg.norm(q))
-    norm = bphi_norm if bphi_norm > 0 else 1.0
+    if norm is None:
+        bphi_norm = float(np.linalg.norm(q))
+        norm = bphi_norm if bphi_norm > 0 else 1.0
     target = tol * norm
     goal = min(tol, floor) * norm if floor is not None else target
     if maxiter is None:
@@ -750,6 +783,17 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.n
         F.apply(y, q, workers)
         np.subtract(b, q, out=r)
     rn = float(np.linalg.norm(r))
+    local = 0
+    if window is not None and x0 is not None and rn > goal:
+        x0 = _solve_window(net, x0, window, tol=tol, floor=floor, workers=workers, norm=norm)
+        local = 1
+        if net.ndim <= 3:
+            np.subtract(x0.reshape(_shape3(net.shape))[F.box], shift, out=y, where=F.unknown)
+        else:
+            y[:] = x0[net.unknown] - shift
+        F.apply(y, q, workers)
+        np.subtract(b, q, out=r)
+        rn = float(np.linalg.norm(r))
     history = [rn / norm]
     yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
     it = 0
@@ -769,9 +813,12 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.n
     def stalled():  # past tol, and the last three iterations did not halve it
         return rn <= target and len(history) > 3 and rn > 0.5 * history[-4] * norm
 
+    h = None
     for _restart in range(4):
         if rn <= goal or it >= maxiter or stalled():
             break
+        if h is None:  # built only once a cycle is needed
+            h = build_hierarchy(net)
         rz = h.precondition(r, z, workers=workers)
         p[...] = z
         while it < maxiter:
@@ -792,17 +839,18 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.n
         rn = float(np.linalg.norm(r))
         history[-1] = rn / norm
     converged = rn <= target
-    if not converged:
+    if not converged and warn:
         warnings.warn(
             f"multigrid stopped after {it} iterations at relative residual "
             f"{rn / norm:.3g} > tol={tol:.3g}",
             ConvergenceWarning,
             stacklevel=4,
         )
-    if h.structured and F.n == net.size:  # y is 0 away from the unknowns
+    structured = net.ndim <= 3
+    if structured and F.n == net.size:  # y is 0 away from the unknowns
         phi = y.reshape(net.shape)
         phi += shift
-    elif h.structured:
+    elif structured:
         phi = np.full(net.shape, shift)
         phi.reshape(_shape3(net.shape))[F.box] += y
     else:
@@ -813,7 +861,24 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int) -> tuple[np.n
         "iterations": it,
         "history": history,
         "converged": converged,
-        "levels": h.sizes,
+        "levels": [F.n] if h is None else h.sizes,
         "workers": workers,
     }
+    if window is not None:
+        info["window_solves"] = local
     return phi, info
+
+
+def _solve_window(net: Network, x0: np.ndarray, window, *, tol, floor, workers, norm):
+    """``x0`` with the cells of ``window`` solved for, the rest held (to a
+    share of the whole grid's absolute tolerance ``tol * norm``)."""
+    from ..network import window_network
+
+    lo, hi = window
+    sub, where = window_network(net, x0, lo, hi)
+    phi, _ = _solve(sub, tol=WINDOW_SHARE * tol, maxiter=WINDOW_MAXITER, x0=x0[where],
+                    floor=None if floor is None else WINDOW_SHARE * floor, workers=workers,
+                    norm=norm, warn=False)
+    out = x0.copy()
+    out[where] = phi
+    return out
