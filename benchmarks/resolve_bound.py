@@ -7,8 +7,9 @@ correction supported there, ``min_c ||r0 - A[:, D] c||``; this script
 computes that minimum exactly (normal equations, sparse LU) for several
 ``R``.  Whatever is left has to be taken to the tolerance by iterations over
 the whole grid, at the multigrid's measured rate per iteration; counting
-those iterations at the cold solve's cost per iteration, with the window's
-work and every setup free, bounds the speed-up of any re-solve that uses
+those iterations at the cold solve's cost per iteration (its setup, the
+network and the hierarchy, left out), with the window's work and every
+setup of the re-solve free, bounds the speed-up of any re-solve that uses
 the same global iteration.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/resolve_bound.py [--size 1024]``
@@ -36,7 +37,7 @@ import _common as C
 from bench_solvers import _edited
 
 import resistgrid as rg
-from resistgrid.solvers import solve_network
+from resistgrid.solvers import build_hierarchy, solve_network
 
 
 def least_squares_residual(A, r0, inside: np.ndarray) -> float:
@@ -56,9 +57,14 @@ def bound(grid: rg.Grid, *, tol: float, radii) -> list[str]:
     net0, net1 = rg.build_network(grid), rg.build_network(edited)
     phi0, _, _ = solve_network(net0, method="multigrid", tol=1e-13)
     solve_network(net1, method="multigrid", tol=tol)  # first call: compilation, caches
-    t = time.perf_counter()
-    _, _, cold = solve_network(rg.build_network(edited), method="multigrid", tol=tol)
-    t_cold = time.perf_counter() - t
+    t_setup = t_cold = np.inf
+    for _ in range(3):  # best of three, setup and whole solve
+        t = time.perf_counter()
+        fresh = rg.build_network(edited)
+        build_hierarchy(fresh)
+        t_setup = min(t_setup, time.perf_counter() - t)
+        _, _, cold = solve_network(fresh, method="multigrid", tol=tol)
+        t_cold = min(t_cold, time.perf_counter() - t)
     _, _, warm = solve_network(net1, method="multigrid", tol=tol, x0=phi0)
     A, b = net1.reduced_system()
     A = A.tocsc()
@@ -66,7 +72,7 @@ def bound(grid: rg.Grid, *, tol: float, radii) -> list[str]:
     x0 = net1.restrict(np.where(net1.fixed, net1.v_fixed, phi0))
     r0 = b - A @ x0
     rate = (warm["history"][-1] / warm["history"][0]) ** (1 / max(warm["iterations"], 1))
-    t_it = t_cold / cold["iterations"]  # setup counted as iterations: generous to the bound
+    t_it = (t_cold - t_setup) / cold["iterations"]  # an iteration alone, no setup
     patch = np.argwhere(edited.labels != grid.labels)
     lo, hi = patch.min(axis=0), patch.max(axis=0)
     idx = np.indices(grid.shape)
@@ -77,7 +83,8 @@ def bound(grid: rg.Grid, *, tol: float, radii) -> list[str]:
     share = np.mean(edited.labels != grid.labels)
     lines = [f"{grid.ndim}-D {'x'.join(map(str, grid.shape))}, patch "
              f"{'x'.join(str(int(v)) for v in hi - lo + 1)} ({share:.2%} of the cells): "
-             f"cold solve {t_cold:.3f} s, {cold['iterations']} iterations; "
+             f"cold solve {t_cold:.3f} s ({t_setup:.3f} s network and hierarchy), "
+             f"{cold['iterations']} iterations; "
              f"warm start {warm['iterations']} iterations from {np.linalg.norm(r0) / nb:.1e}, "
              f"{rate:.2f} per iteration.", "",
              "| cells within R of the patch | share of the unknowns | least residual "
@@ -87,8 +94,8 @@ def bound(grid: rg.Grid, *, tol: float, radii) -> list[str]:
         inside = dist < R
         res = least_squares_residual(A, r0, inside) / nb
         need = max(0, math.ceil(math.log(tol / res) / math.log(rate))) if res > tol else 0
-        best = t_cold / (need * t_it) if need else float("inf")
-        lines.append(f"| R = {R} | {inside.mean():.3f} | {res:.2e} | {need} | {best:.1f}x |")
+        best = f"{t_cold / (need * t_it):.1f}x" if need else "none (the window can finish)"
+        lines.append(f"| R = {R} | {inside.mean():.3f} | {res:.2e} | {need} | {best} |")
     return lines
 
 

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 import resistgrid as rg
 from resistgrid.exceptions import FlatFieldWarning, GridError
 from resistgrid.network import edit_network, window_network
-from resistgrid.solvers import solve_network
+from resistgrid.solvers import _edit_window, solve_network
+from resistgrid.solvers._multigrid import _fine_vectors, carry_fine_level, fine_level
 
 
 def _arrays(net: rg.Network):
@@ -74,6 +75,65 @@ def test_rewired_network_is_the_fresh_one_bit_for_bit(case):
     assert_same_network(new, fresh)
     # the old network is left as it was
     assert_same_network(old, rg.build_network(before, bc=bc, wall=wall, warn_flat=False))
+
+
+@st.composite
+def dirichlet_edits(draw):
+    """A grid of up to three axes (half of them inside a margin of obstacles,
+    so that the multigrid crops its fine level), solved, and an edit."""
+    ndim = draw(st.integers(1, 3))
+    shape = tuple(draw(st.lists(st.integers(1, 8), min_size=ndim, max_size=ndim)))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    labels = np.where(rng.random(shape) < 0.3, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    if draw(st.booleans()):
+        framed = np.full(tuple(n + 6 for n in shape), rg.OBSTACLE, np.int8)
+        framed[tuple(slice(3, 3 + n) for n in shape)] = labels
+        labels = framed
+    labels.reshape(-1)[rng.integers(labels.size)] = rg.GOAL
+    periodic = tuple(bool(p) for p in rng.random(labels.ndim) < 0.3)
+    grid = rg.Grid(labels, periodic=periodic)
+    free = np.flatnonzero(labels.reshape(-1) == rg.FREE)
+    pick = free[rng.random(free.size) < draw(st.sampled_from([0.05, 0.3]))]
+    new = labels.copy()
+    new.reshape(-1)[pick] = np.where(rng.random(pick.size) < 0.8, rg.OBSTACLE, rg.SOURCE)
+    return grid, grid.replace(labels=new), draw(st.sampled_from(["fixed", "open"]))
+
+
+@settings(max_examples=200, deadline=None)
+@given(dirichlet_edits())
+def test_carried_fine_level_is_the_fresh_one_bit_for_bit(case):
+    before, after, wall = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FlatFieldWarning)
+        old = rg.build_network(before, wall=wall)
+        solve_network(old, method="multigrid", tol=1e-10)  # its fine level and right-hand side
+        new = edit_network(old, after)
+        fresh = rg.build_network(after, wall=wall)
+    carried = carry_fine_level(old, new)
+    F, G = fine_level(new), fine_level(fresh)
+    assert F.box == G.box and F.per == G.per
+    for name in ("unknown", "d", "leak", "w"):
+        assert np.array_equal(getattr(F, name), getattr(G, name)), name
+    assert (F.n_unknowns, F.colour) == (G.n_unknowns, G.colour)
+    for x, y in zip(F.g, G.g, strict=True):
+        assert np.array_equal(x, y)
+    b_new = _fine_vectors(new, F, None, new.high)[0]
+    assert np.array_equal(b_new, _fine_vectors(fresh, G, None, fresh.high)[0])
+    if carried and np.any(after.labels != before.labels):
+        assert F.rhs[0] is new.v_fixed  # the right-hand side came along
+
+
+def test_resolve_is_the_solve_of_a_fresh_network_bit_for_bit():
+    g = rg.gallery.boxes((160, 150), seed=5)
+    f = rg.solve(g, method="multigrid")
+    mask = np.zeros(g.shape, bool)
+    mask[90:100, 30:45] = True
+    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    up = rg.resolve(f, edited, method="multigrid")
+    assert "multigrid-fine" in up.network._cache
+    fresh, *_ = solve_network(rg.build_network(edited), method="multigrid", x0=f.phi,
+                              window=_edit_window(g, edited))
+    assert np.array_equal(up.phi, fresh)
 
 
 def test_rewiring_skips_the_connectivity_only_where_it_cannot_change():

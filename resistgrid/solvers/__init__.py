@@ -14,7 +14,7 @@ from ..grid import Grid
 from ..network import Network, build_network, edit_network
 from ._amg import solve_amg
 from ._direct import direct_memory_estimate, solve_direct
-from ._multigrid import Hierarchy, build_hierarchy, solve_multigrid
+from ._multigrid import Hierarchy, build_hierarchy, carry_fine_level, solve_multigrid
 from ._relaxation import RELAXATIONS, colouring, optimal_omega, relax
 
 __all__ = [
@@ -389,6 +389,8 @@ def resolve(
     old = previous.network
     net = edit_network(old, grid) if _same_circuit(previous.grid, grid) else None
     window = None if net is None else _edit_window(previous.grid, grid)
+    if net is not None and net is not old:
+        carry_fine_level(old, net)
     if net is None:
         if not old.nominal:
             raise GridError(

@@ -36,7 +36,8 @@ from ..network import Network, _axis_slice
 from . import _kernels as K
 from ._direct import factorize
 
-__all__ = ["Hierarchy", "build_hierarchy", "fine_level", "solve_multigrid", "thread_budget"]
+__all__ = ["Hierarchy", "build_hierarchy", "carry_fine_level", "fine_level", "solve_multigrid",
+           "thread_budget"]
 
 #: Graph levels with at most this many nodes are solved directly (dense).
 COARSEST = 300
@@ -91,15 +92,23 @@ def diagonal_and_leak(net: Network) -> tuple[np.ndarray, np.ndarray]:
     return d, leak
 
 
-def _add_walls(net: Network, d: np.ndarray, leak: np.ndarray) -> None:
-    """Add the wall conductances of the unknowns on the outer faces."""
+def _add_walls(net: Network, d: np.ndarray, leak: np.ndarray, box=None) -> None:
+    """Add the wall conductances of the unknowns on the outer faces; ``d`` and
+    ``leak`` hold the cells of ``box`` (slices per axis; default all)."""
     nd = net.ndim
+    if box is None:
+        box = tuple(slice(0, n) for n in net.shape)
+    unk = net.unknown[box]
     for a, pair in enumerate(net.g_wall):
         if pair is None:
             continue
-        for sl, gw in ((_axis_slice(nd, a, slice(0, 1)), pair[0]),
-                       (_axis_slice(nd, a, slice(-1, None)), pair[1])):
-            gw = np.where(net.unknown[sl], gw, 0.0)
+        for face, touches, gw in ((slice(0, 1), box[a].start == 0, pair[0]),
+                                  (slice(-1, None), box[a].stop == net.shape[a], pair[1])):
+            if not touches:
+                continue
+            sl = _axis_slice(nd, a, face)
+            gw = np.where(unk[sl], gw[tuple(slice(0, 1) if b == a else box[b]
+                                           for b in range(nd))], 0.0)
             d[sl] += gw
             leak[sl] += gw
 
@@ -125,6 +134,25 @@ def _block_sum(arr: np.ndarray, axes) -> np.ndarray:
     return K.block_sum(np.ascontiguousarray(arr), 0 in axes, 1 in axes, 2 in axes)
 
 
+def crop_box(unknown: np.ndarray, per, offset=(0, 0, 0), shape=None) -> tuple:
+    """The box of :meth:`GridLevel.cropped`: the smallest one that holds every
+    unknown and its neighbours (periodic axes whole), or every cell where
+    that is not at least 10 % smaller.  ``unknown`` may be a box of a grid
+    of ``shape`` starting at ``offset`` (and holding all its unknowns)."""
+    shape = unknown.shape if shape is None else shape
+    box = []
+    for a3, (n, p) in enumerate(zip(shape, per)):
+        hit = np.flatnonzero(unknown.any(axis=tuple(b for b in range(3) if b != a3)))
+        if p or hit.size == 0:
+            box.append(slice(0, n))
+        else:
+            o = offset[a3]
+            box.append(slice(max(int(hit[0]) + o - 1, 0), min(int(hit[-1]) + o + 2, n)))
+    if np.prod([s.stop - s.start for s in box]) > 0.9 * np.prod(shape):
+        return tuple(slice(0, n) for n in shape)
+    return tuple(box)
+
+
 class GridLevel:
     """A level on the cell array viewed as 3-D, matrix-free.
 
@@ -134,24 +162,34 @@ class GridLevel:
     conductance to the fixed nodes, ``unknown`` the cells solved for.
     """
 
-    def __init__(self, g, per, unknown, d, leak):
+    def __init__(self, g, per, unknown, d, leak, w=None):
         self.g = tuple(g)
         self.per = tuple(per)
         self.unknown = unknown
         self.shape3 = unknown.shape
         self.d = d
         self.leak = leak
-        self.w = np.zeros(self.shape3)
-        np.divide(1.0, d, out=self.w, where=d > 0)
+        if w is None:
+            w = np.zeros(self.shape3)
+            np.divide(1.0, d, out=w, where=d > 0)
+        self.w = w
         # red-black is a proper colouring unless a periodic axis has odd length
         self.colour = -1 if any(p and n % 2 for p, n in zip(self.per, self.shape3)) else 0
-        self.agg = np.full(self.shape3, -1, dtype=np.int32)
+        self._agg = None
         self.n = int(np.prod(self.shape3))
         self.n_unknowns = int(np.count_nonzero(unknown))
         self._cuts: dict[int, np.ndarray | None] = {}
         #: Where this level's cells sit in the network's cell array seen as
         #: 3-D (a box of it for a cropped finest level).
         self.box = tuple(slice(0, n) for n in self.shape3)
+
+    @property
+    def agg(self) -> np.ndarray:
+        """Each cell's aggregate on the next level (-1: none), written when
+        that level is built."""
+        if self._agg is None:
+            self._agg = np.full(self.shape3, -1, dtype=np.int32)
+        return self._agg
 
     def cuts(self, workers: int) -> np.ndarray | None:
         """Chunk bounds of the slabs for ``workers`` threads, or None where the
@@ -185,15 +223,8 @@ class GridLevel:
         neighbours (whole periodic axes), or itself where that box is not
         at least 10 % smaller.  The cells cut away are not unknowns and hold
         no conductance to any: a map's margins of unknown space, say."""
-        box = []
-        for a3, (n, p) in enumerate(zip(self.shape3, self.per)):
-            hit = np.flatnonzero(self.unknown.any(axis=tuple(b for b in range(3) if b != a3)))
-            if p or hit.size == 0:
-                box.append(slice(0, n))
-            else:
-                box.append(slice(max(int(hit[0]) - 1, 0), min(int(hit[-1]) + 2, n)))
-        box = tuple(box)
-        if np.prod([s.stop - s.start for s in box]) > 0.9 * self.n:
+        box = crop_box(self.unknown, self.per)
+        if box == tuple(slice(0, n) for n in self.shape3):
             return self
         g = []
         for a3, ga in enumerate(self.g):
@@ -609,6 +640,78 @@ def fine_level(net: Network) -> GridLevel | GraphLevel:
     return fine
 
 
+def carry_fine_level(old: Network, new: Network) -> bool:
+    """Seed the fine level of ``new``, an edit of ``old`` that fixed some of
+    its unknowns and kept its conductances (``bc="dirichlet"``), from
+    ``old``'s cached one; False (nothing done) where there is none to carry.
+
+    Only the cells within two of the edited ones are computed again, by the
+    kernels of a fresh build on a view of them, so the level -- and the
+    right-hand side cached on it -- are the fresh ones bit for bit.
+    """
+    F = old._cache.get("multigrid")
+    F = F.fine if F is not None else old._cache.get("multigrid-fine")
+    if (F is None or not isinstance(F, GridLevel) or new.g is not old.g
+            or old.bc != "dirichlet" or not old._plain
+            or "multigrid-fine" in new._cache or "multigrid" in new._cache):
+        return False
+    shape3 = _shape3(new.shape)
+    changed = np.flatnonzero(old.labels.reshape(-1) != new.labels.reshape(-1))
+    if changed.size == 0:
+        return False
+    at = np.unravel_index(changed, shape3)
+    at = tuple(c - b.start for c, b in zip(at, F.box))
+    unknown = F.unknown.copy()
+    unknown[at] = False
+    if crop_box(unknown, F.per, [b.start for b in F.box], shape3) != F.box:
+        return False  # a fresh build would cut the level to another box
+    view, part, where = [], [], []
+    for a in range(3):
+        n = F.shape3[a]
+        if F.per[a]:
+            lo, hi = 0, n
+            view.append(slice(0, n))
+        else:
+            lo, hi = max(int(at[a].min()) - 1, 0), min(int(at[a].max()) + 2, n)
+            view.append(slice(max(lo - 1, 0), min(hi + 1, n)))
+        part.append(slice(lo, hi))  # the cells whose sums change
+        where.append(slice(lo - view[a].start, hi - view[a].start))
+    view, part, where = tuple(view), tuple(part), tuple(where)
+    g = [ga[tuple(v if F.per[b] or b != a else slice(v.start, max(v.stop - 1, v.start))
+                  for b, v in enumerate(view))] for a, ga in enumerate(F.g)]
+    per = tuple(F.per)
+    vshape = tuple(v.stop - v.start for v in view)
+    d_v, leak_v = np.empty(vshape), np.empty(vshape)
+    uv = np.ascontiguousarray(unknown[view])
+    K.grid_setup(uv, *(np.ascontiguousarray(x) for x in g), *per, d_v, leak_v)
+    net_box = tuple(slice(b.start + v.start, b.start + v.stop) for b, v in zip(F.box, view))
+    nd = new.ndim
+    _add_walls(new, d_v.reshape(vshape[3 - nd:]), leak_v.reshape(vshape[3 - nd:]),
+               net_box[3 - nd:])
+    d, leak, w = F.d.copy(), F.leak.copy(), F.w.copy()
+    d[part] = d_v[where]
+    leak[part] = leak_v[where]
+    w_v = np.zeros(vshape)
+    np.divide(1.0, d_v, out=w_v, where=d_v > 0)
+    w[part] = w_v[where]
+    level = GridLevel(F.g, F.per, unknown, d, leak, w)
+    level.box = F.box
+    rhs = getattr(F, "rhs", None)
+    if rhs is not None and rhs[0] is old.v_fixed and new.v_wall == rhs[1]:
+        shift = rhs[1]
+        fixed3 = np.ascontiguousarray(new.fixed).reshape(shape3)[F.box]
+        vf3 = np.asarray(new.v_fixed, dtype=np.float64).reshape(shape3)[F.box]
+        b_v = np.empty(vshape)
+        K.grid_fixed_rhs(uv, np.ascontiguousarray(fixed3[view]), np.ascontiguousarray(vf3[view]),
+                         shift, *(np.ascontiguousarray(x) for x in g), *per, b_v)
+        b = rhs[2].copy()
+        b[part] = b_v[where]
+        b.setflags(write=False)
+        level.rhs = (new.v_fixed, shift, b)
+    new._cache["multigrid-fine"] = level
+    return True
+
+
 def build_hierarchy(net: Network, **kwargs) -> Hierarchy:
     """The multigrid hierarchy of ``net``, built once and cached on the network.
 
@@ -633,14 +736,22 @@ def _fine_vectors(net: Network, F, x0, shift: float):
     if net.ndim <= 3:
         shape3 = _shape3(net.shape)
         box = F.box
-        b = np.empty(F.shape3)
-        fixed = np.ascontiguousarray(net.fixed.reshape(shape3)[box])
-        vf = np.ascontiguousarray(np.asarray(net.v_fixed, dtype=np.float64).reshape(shape3)[box])
-        K.grid_fixed_rhs(F.unknown, fixed, vf, shift, *F.g, *F.per, b)
-        if net.v_wall != shift:
-            wall = np.zeros(net.shape)
-            _add_walls(net, wall, np.zeros(net.shape))
-            b += (wall * (net.v_wall - shift)).reshape(shape3)[box]
+        rhs = getattr(F, "rhs", None)
+        if rhs is not None and rhs[0] is net.v_fixed and rhs[1] == shift == net.v_wall:
+            b = rhs[2]  # read only: kept on the level for the next solve
+        else:
+            b = np.empty(F.shape3)
+            fixed = np.ascontiguousarray(net.fixed.reshape(shape3)[box])
+            vf = np.ascontiguousarray(np.asarray(net.v_fixed, dtype=np.float64)
+                                      .reshape(shape3)[box])
+            K.grid_fixed_rhs(F.unknown, fixed, vf, shift, *F.g, *F.per, b)
+            if net.v_wall != shift:
+                wall = np.zeros(net.shape)
+                _add_walls(net, wall, np.zeros(net.shape))
+                b += (wall * (net.v_wall - shift)).reshape(shape3)[box]
+            else:
+                b.setflags(write=False)
+                F.rhs = (net.v_fixed, shift, b)
         y = F.vec()
         if x0 is not None:
             np.subtract(x0.reshape(shape3)[box], shift, out=y, where=F.unknown)
