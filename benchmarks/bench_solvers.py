@@ -186,13 +186,16 @@ def worker(job: dict) -> dict:
             t_enet, _ = _best(lambda: rg.build_network(edited, bc=bc).unknown)
             A, b = up.network.reduced_system()
             res = float(np.linalg.norm(b - A @ up.network.restrict(up.phi)) / np.linalg.norm(b))
+            conn_e = C.goal_connected(edited)
             out.update(t_cold=t_cold, t_warm=t_warm, t_resolve=t_up, t_edit_network=t_enet,
                        it_cold=cold.iterations, it_warm=warm.iterations,
                        it_resolve=up.iterations, window=up.info.get("window_solves", 0),
                        resolve_residual=res,
                        edited=float((edited.labels != grid.labels).mean()),
                        agree=float(np.abs(cold.phi - warm.phi).max()),
-                       agree_resolve=float(np.abs(cold.phi - up.phi).max()))
+                       agree_resolve=float(np.abs(cold.phi - up.phi).max()),
+                       descent_cold=C.descent_fraction(edited, cold.phi, conn_e),
+                       descent_resolve=C.descent_fraction(edited, up.phi, conn_e))
         else:
             phi, _, info = solve_network(net, method=method, tol=tol,
                                          maxiter=job.get("maxiter"), workers=job.get("workers"))
@@ -355,11 +358,11 @@ def render(rows: list, bw: float, tol: float) -> str:
         out += ["", "Re-solve after new obstacles on ~1 % of the cells (multigrid, best of 3):",
                 "", "| problem | edited | cold `rg.solve` s | it. | `rg.solve(x0=)` s | it. | "
                 "x cold | `rg.resolve` s | it. | window | x cold | rel. residual | max diff | "
-                "network build s |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                "descent cold | descent `rg.resolve` | network build s |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in resolve:
             if "t_cold" not in r:
-                out.append(f"| {r['problem']} | {r.get('skipped', '-')} |" + " |" * 12)
+                out.append(f"| {r['problem']} | {r.get('skipped', '-')} |" + " |" * 14)
                 continue
             out.append(
                 f"| {r['problem']} | {100 * r['edited']:.2f} % | {r['t_cold']:.4f} | "
@@ -367,6 +370,7 @@ def render(rows: list, bw: float, tol: float) -> str:
                 f"{r['t_cold'] / r['t_warm']:.1f} | {r['t_resolve']:.4f} | {r['it_resolve']} | "
                 f"{'yes' if r['window'] else 'no'} | {r['t_cold'] / r['t_resolve']:.1f} | "
                 f"{r['resolve_residual']:.1e} | {r['agree_resolve']:.1e} | "
+                f"{r['descent_cold']:.4f} | {r['descent_resolve']:.4f} | "
                 f"{r['t_edit_network']:.4f} |")
     return "\n".join(out)
 
