@@ -323,3 +323,28 @@ def test_resolve_errors_name_the_parameter():
         rg.resolve(f, g.labels)
     with pytest.raises(GridError, match="method"):
         rg.resolve(f, g, method="fast")
+
+
+def test_resolve_in_four_dimensions_and_with_a_sealed_pocket():
+    rng = np.random.default_rng(11)
+    lab = np.where(rng.random((6, 5, 4, 4)) < 0.15, rg.OBSTACLE, rg.FREE).astype(np.int8)
+    lab[0, 0, 0, 0] = rg.GOAL
+    g = rg.Grid(lab)
+    f = rg.solve(g, method="multigrid")
+    mask = np.zeros(g.shape, bool)
+    mask[3:5, 2:4, 1:3, 1:3] = True
+    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    up = rg.resolve(f, edited, method="multigrid")
+    np.testing.assert_allclose(up.phi, rg.solve(edited, method="direct").phi, rtol=0, atol=1e-8)
+    # Neumann: a ring of new obstacles seals one cell off; it floats at the high rail
+    lab = np.zeros((9, 11), np.int8)
+    lab[4, 0] = rg.GOAL
+    g = rg.Grid(lab)
+    f = rg.solve(g, bc="neumann", method="multigrid")
+    ring = np.zeros(g.shape, bool)
+    ring[3:6, 5:8] = True
+    ring[4, 6] = False
+    up = rg.resolve(f, g.with_obstacles(ring), method="multigrid")
+    ref = rg.solve(g.with_obstacles(ring), bc="neumann", method="direct")
+    assert up.floating[4, 6] and up.phi[4, 6] == up.high
+    np.testing.assert_allclose(up.phi, ref.phi, rtol=0, atol=1e-8)
