@@ -351,14 +351,27 @@ def resolve(
     Where the edit turns free cells into obstacles or sources on a grid of
     the same spacing and conductances, the previous network is rewired
     (:func:`resistgrid.network.edit_network`) instead of built again, and
-    the multigrid checks the start's residual on the fine level before it
-    builds any coarse level: an edit whose change of the potential stays
-    below the tolerance (far from the goal on a cluttered map, where the
-    potential already sits at the high rail) costs a few passes over the
-    cells.  Any other edit builds the network afresh.  The potential
-    itself changes everywhere an edit drains current, so an iterative
-    solve still has to reach the tolerance over the whole grid
-    (``benchmarks/README.md`` measures how much of the grid).
+    the multigrid
+
+    1. takes the previous network's fine level and right-hand side over,
+       the cells next to the edit computed again (``bc="dirichlet"``;
+       :func:`resistgrid.solvers._multigrid.carry_fine_level`);
+    2. solves the box of ``WINDOW_MARGIN`` cells around the edit first, the
+       rest of the grid held at the previous potential
+       (:func:`resistgrid.network.window_network`; where the box is at most
+       ``WINDOW_SHARE_MAX`` of the grid);
+    3. builds its coarse levels only if the whole grid still misses the
+       tolerance.
+
+    An edit whose change of the potential stays below the tolerance (far
+    from the goal on a cluttered map, where the potential already sits at
+    the high rail, or where walls absorb the change) then costs a few passes
+    over the cells.  Any other edit builds the network afresh.  The result
+    meets the same relative residual as a cold solve.  Where the change
+    reaches across the grid, so must the iterations (``benchmarks/README.md``
+    measures how far any re-solve can go); and the window's held frame can
+    leave a smooth error outside it that the residual barely shows
+    (``method="auto"``, towards 1e-14, removes it).
 
     Examples
     --------
