@@ -84,6 +84,16 @@ def map_problem(name: str) -> rg.Grid:
     return grid.with_goals([tuple(int(v) for v in goal)])
 
 
+def best_of(fn, repeat: int = 3) -> tuple[float, object]:
+    """(best seconds of ``repeat`` calls of ``fn``, the last call's result)."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
 def bandwidth(nbytes: int = 256 * 2**20, repeat: int = 5) -> float:
     """Sustained copy bandwidth in bytes/s (read + write counted), best of ``repeat``."""
     a = np.ones(nbytes // 8)

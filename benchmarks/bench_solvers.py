@@ -97,16 +97,6 @@ def _edited(grid: rg.Grid, fraction: float = 0.01) -> rg.Grid:
     return grid.replace(labels=lab)
 
 
-def _best(fn, repeat: int = 3):
-    """(best seconds of ``repeat`` calls, the last result)."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
-
 def _relax_budget(net, method, tol, budget):
     """maxiter that fits ``budget`` seconds, from a short timed probe."""
     from resistgrid.solvers._relaxation import relax
@@ -180,10 +170,10 @@ def worker(job: dict) -> dict:
             before = rg.Field(phi=phi, grid=grid, network=net, bc=bc, method="multigrid")
             edited = _edited(grid)
             mg = dict(bc=bc, method="multigrid", tol=tol)
-            t_cold, cold = _best(lambda: rg.solve(edited, **mg))
-            t_warm, warm = _best(lambda: rg.solve(edited, x0=phi, **mg))
-            t_up, up = _best(lambda: rg.resolve(before, edited, method="multigrid", tol=tol))
-            t_enet, _ = _best(lambda: rg.build_network(edited, bc=bc).unknown)
+            t_cold, cold = C.best_of(lambda: rg.solve(edited, **mg))
+            t_warm, warm = C.best_of(lambda: rg.solve(edited, x0=phi, **mg))
+            t_up, up = C.best_of(lambda: rg.resolve(before, edited, method="multigrid", tol=tol))
+            t_enet, _ = C.best_of(lambda: rg.build_network(edited, bc=bc).unknown)
             A, b = up.network.reduced_system()
             res = float(np.linalg.norm(b - A @ up.network.restrict(up.phi)) / np.linalg.norm(b))
             conn_e = C.goal_connected(edited)

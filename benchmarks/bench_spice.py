@@ -26,21 +26,12 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from _common import best_of
 
 import resistgrid as rg
-
-
-def best_of(fn, repeat: int) -> tuple[float, object]:
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def bench_write(n: int, folder: Path, repeat: int) -> None:

@@ -34,6 +34,13 @@ def assert_same_network(a: rg.Network, b: rg.Network) -> None:
     assert a.flat_regions() == b.flat_regions()
 
 
+def new_obstacles(g: rg.Grid, box) -> rg.Grid:
+    """``g`` with the free cells of ``box`` (an index expression) obstacles."""
+    mask = np.zeros(g.shape, bool)
+    mask[box] = True
+    return g.with_obstacles(mask & (g.labels == rg.FREE))
+
+
 def relative_residual(field: rg.Field) -> float:
     A, b = field.network.reduced_system()
     x = field.network.restrict(field.phi)
@@ -126,9 +133,7 @@ def test_carried_fine_level_is_the_fresh_one_bit_for_bit(case):
 def test_resolve_is_the_solve_of_a_fresh_network_bit_for_bit():
     g = rg.gallery.boxes((160, 150), seed=5)
     f = rg.solve(g, method="multigrid")
-    mask = np.zeros(g.shape, bool)
-    mask[90:100, 30:45] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[90:100, 30:45])
     up = rg.resolve(f, edited, method="multigrid")
     assert "multigrid-fine" in up.network._cache
     fresh, *_ = solve_network(rg.build_network(edited), method="multigrid", x0=f.phi,
@@ -138,10 +143,8 @@ def test_resolve_is_the_solve_of_a_fresh_network_bit_for_bit():
 
 def test_rewiring_skips_the_connectivity_only_where_it_cannot_change():
     g = rg.gallery.room(12)
-    mask = np.zeros(g.shape, bool)
-    mask[3:9, 6] = True  # a wall across most of the room
     old = rg.build_network(g)
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[3:9, 6])  # a wall across most of the room
     new = edit_network(old, edited)
     assert "_components" not in new.__dict__  # Dirichlet, nothing floating: not recomputed
     assert_same_network(new, rg.build_network(edited))
@@ -205,9 +208,7 @@ def test_window_of_the_solution_solves_to_the_solution():
 def test_resolve_matches_an_independent_direct_solve(bc, method):
     g = rg.gallery.boxes((120, 110), seed=1)
     f = rg.solve(g, bc=bc, method="multigrid")
-    mask = np.zeros(g.shape, bool)
-    mask[60:68, 40:70] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[60:68, 40:70])
     up = rg.resolve(f, edited, method=method, tol=1e-10)
     ref = rg.solve(edited, bc=bc, method="direct")
     assert up.bc == bc and up.grid is edited
@@ -219,9 +220,7 @@ def test_resolve_matches_an_independent_direct_solve(bc, method):
 def test_resolve_solves_the_window_first_and_still_meets_the_tolerance():
     g = rg.gallery.boxes((256, 256), seed=2)
     f = rg.solve(g, method="multigrid")
-    mask = np.zeros(g.shape, bool)
-    mask[150:160, 150:160] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[150:160, 150:160])
     up = rg.resolve(f, edited, method="multigrid", tol=1e-10)
     assert up.info["window_solves"] == 1
     assert relative_residual(up) <= 1e-10
@@ -254,18 +253,14 @@ def test_an_edit_below_the_tolerance_needs_no_cycle_and_no_hierarchy():
 def test_resolve_of_a_blend_and_of_a_periodic_3d_grid():
     g = rg.gallery.room(30)
     f = rg.solve(g, k=0.9, method="multigrid")
-    mask = np.zeros(g.shape, bool)
-    mask[10:20, 12] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[10:20, 12])
     up = rg.resolve(f, edited, method="multigrid")
     ref = rg.solve(edited, k=0.9, method="direct")
     assert isinstance(up, rg.BlendedField) and up.k == 0.9
     np.testing.assert_allclose(up.phi, ref.phi, rtol=0, atol=1e-8)
     g3 = rg.gallery.boxes((20, 18, 16), seed=4).replace(periodic=(True, False, False))
     f3 = rg.solve(g3, method="multigrid")
-    m3 = np.zeros(g3.shape, bool)
-    m3[5:8, 5:8, 5:8] = True
-    edited3 = g3.with_obstacles(m3 & (g3.labels == rg.FREE))
+    edited3 = new_obstacles(g3, np.s_[5:8, 5:8, 5:8])
     up3 = rg.resolve(f3, edited3, method="multigrid")
     ref3 = rg.solve(edited3, method="direct")
     np.testing.assert_allclose(up3.phi, ref3.phi, rtol=0, atol=1e-8)
@@ -292,9 +287,7 @@ def test_resolve_keeps_custom_conductances():
     cond = tuple(rng.uniform(0.5, 2.0, g.pair_shape(a)) for a in range(2))
     net = rg.build_network(g, bc="neumann", conductances=cond)
     f = rg.solve(g, bc="neumann", network=net, method="direct")
-    mask = np.zeros(g.shape, bool)
-    mask[6:9, 6:9] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[6:9, 6:9])
     up = rg.resolve(f, edited, method="direct")
     # the same resistors, the new obstacles' edges open (the old ones' were
     # given as conducting, and stay so)
@@ -331,9 +324,7 @@ def test_resolve_in_four_dimensions_and_with_a_sealed_pocket():
     lab[0, 0, 0, 0] = rg.GOAL
     g = rg.Grid(lab)
     f = rg.solve(g, method="multigrid")
-    mask = np.zeros(g.shape, bool)
-    mask[3:5, 2:4, 1:3, 1:3] = True
-    edited = g.with_obstacles(mask & (g.labels == rg.FREE))
+    edited = new_obstacles(g, np.s_[3:5, 2:4, 1:3, 1:3])
     up = rg.resolve(f, edited, method="multigrid")
     np.testing.assert_allclose(up.phi, rg.solve(edited, method="direct").phi, rtol=0, atol=1e-8)
     # Neumann: a ring of new obstacles seals one cell off; it floats at the high rail

@@ -254,6 +254,11 @@ keyword-only
     phi, used, info = solve_network(
         network, method=method, tol=tol, maxiter=maxiter, x0=x0, omega=omega, workers=workers
     )
+    return _field(phi, grid, network, bc, used, info)
+
+
+def _field(phi, grid: Grid, network: Network, bc: str, used: str, info: dict) -> Field:
+    """The :class:`Field` of a solve's ``(phi, method_used, info)``."""
     return Field(
         phi=phi,
         grid=grid,
@@ -412,13 +417,4 @@ def resolve(
                 "the new network with rg.build_network(grid, conductances=...) and solve it")
         net = build_network(grid, bc=old.bc, wall=old.wall, high=old.high, low=old.low)
     phi, used, info = solve_network(net, x0=previous.phi, window=window, **opts)
-    return Field(
-        phi=phi,
-        grid=grid,
-        network=net,
-        bc=old.bc,
-        method=used,
-        iterations=int(info.get("iterations", 0)),
-        residual_history=list(info.get("history", [])),
-        info=info,
-    )
+    return _field(phi, grid, net, old.bc, used, info)
