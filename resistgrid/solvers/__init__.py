@@ -287,14 +287,14 @@ def _same_circuit(a: Grid, b: Grid) -> bool:
 #: take; the change of a cluttered map's potential above 1e-10 stays within
 #: a few tens of cells of a contact patch (benchmarks/README.md).
 WINDOW_MARGIN = 32
-WINDOW_SHARE_MAX = 0.125
+WINDOW_MAX_FRACTION = 0.125
 
 
 def _edit_window(before: Grid, after: Grid) -> tuple | None:
     """The box ``(lo, hi)`` around the cells whose label changed, widened by
     ``WINDOW_MARGIN`` (periodic axes whole); None where no cell changed, the
     grid has more than three axes or the box would exceed
-    ``WINDOW_SHARE_MAX`` of the cells."""
+    ``WINDOW_MAX_FRACTION`` of the cells."""
     if after.ndim > 3:
         return None
     changed = before.labels != after.labels
@@ -310,7 +310,7 @@ def _edit_window(before: Grid, after: Grid) -> tuple | None:
         else:
             lo.append(max(int(hit[0]) - WINDOW_MARGIN, 0))
             hi.append(min(int(hit[-1]) + 1 + WINDOW_MARGIN, n))
-    if np.prod([b - a for a, b in zip(lo, hi)]) > WINDOW_SHARE_MAX * after.size:
+    if np.prod([b - a for a, b in zip(lo, hi)]) > WINDOW_MAX_FRACTION * after.size:
         return None
     return tuple(lo), tuple(hi)
 
@@ -364,7 +364,7 @@ def resolve(
     2. solves the box of ``WINDOW_MARGIN`` cells around the edit first, the
        rest of the grid held at the previous potential
        (:func:`resistgrid.network.window_network`; where the box is at most
-       ``WINDOW_SHARE_MAX`` of the grid);
+       ``WINDOW_MAX_FRACTION`` of the grid);
     3. builds its coarse levels only if the whole grid still misses the
        tolerance.
 

@@ -176,6 +176,10 @@ class GridLevel:
         # red-black is a proper colouring unless a periodic axis has odd length
         self.colour = -1 if any(p and n % 2 for p, n in zip(self.per, self.shape3)) else 0
         self._agg = None
+        #: ``(v_fixed, shift, b)``: the right-hand side of the unknowns
+        #: ``phi - shift`` last computed on this level, for the network whose
+        #: fixed voltages are that very array (read only).
+        self.rhs = None
         self.n = int(np.prod(self.shape3))
         self.n_unknowns = int(np.count_nonzero(unknown))
         self._cuts: dict[int, np.ndarray | None] = {}
@@ -696,7 +700,7 @@ def carry_fine_level(old: Network, new: Network) -> bool:
     w[part] = w_v[where]
     level = GridLevel(F.g, F.per, unknown, d, leak, w)
     level.box = F.box
-    rhs = getattr(F, "rhs", None)
+    rhs = F.rhs
     if rhs is not None and rhs[0] is old.v_fixed and new.v_wall == rhs[1]:
         shift = rhs[1]
         fixed3 = np.ascontiguousarray(new.fixed).reshape(shape3)[F.box]
@@ -736,7 +740,7 @@ def _fine_vectors(net: Network, F, x0, shift: float):
     if net.ndim <= 3:
         shape3 = _shape3(net.shape)
         box = F.box
-        rhs = getattr(F, "rhs", None)
+        rhs = F.rhs
         if rhs is not None and rhs[0] is net.v_fixed and rhs[1] == shift == net.v_wall:
             b = rhs[2]  # read only: kept on the level for the next solve
         else:
@@ -862,7 +866,7 @@ def solve_multigrid(
 
 #: A window's solve aims at this fraction of the whole grid's tolerance (its
 #: residual adds to that of the cells around it), in at most this many cycles.
-WINDOW_SHARE = 0.3
+WINDOW_TOL_SHARE = 0.3
 WINDOW_MAXITER = 25
 
 
@@ -987,8 +991,8 @@ def _solve_window(net: Network, x0: np.ndarray, window, *, tol, floor, workers, 
 
     lo, hi = window
     sub, where = window_network(net, x0, lo, hi)
-    phi, _ = _solve(sub, tol=WINDOW_SHARE * tol, maxiter=WINDOW_MAXITER, x0=x0[where],
-                    floor=None if floor is None else WINDOW_SHARE * floor, workers=workers,
+    phi, _ = _solve(sub, tol=WINDOW_TOL_SHARE * tol, maxiter=WINDOW_MAXITER, x0=x0[where],
+                    floor=None if floor is None else WINDOW_TOL_SHARE * floor, workers=workers,
                     norm=norm, warn=False)
     out = x0.copy()
     out[where] = phi
