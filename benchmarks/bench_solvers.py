@@ -182,7 +182,6 @@ def worker(job: dict) -> dict:
                        it_resolve=up.iterations, window=up.info.get("window_solves", 0),
                        resolve_residual=res,
                        edited=float((edited.labels != grid.labels).mean()),
-                       agree=float(np.abs(cold.phi - warm.phi).max()),
                        agree_resolve=float(np.abs(cold.phi - up.phi).max()),
                        descent_cold=C.descent_fraction(edited, cold.phi, conn_e),
                        descent_resolve=C.descent_fraction(edited, up.phi, conn_e))

@@ -643,12 +643,18 @@ def edit_network(net: Network, grid: Grid, *, warn_flat: bool = True) -> Network
     keep an old anchor.  A flat region (anchored at the low rail only)
     cannot appear for the same reason: every new anchor is at the high rail.
     """
-    old = net.labels.reshape(-1)
-    new = grid.labels.reshape(-1)
-    changed = np.flatnonzero(old != new)
+    changed = np.flatnonzero(net.labels.reshape(-1) != grid.labels.reshape(-1))
+    return _rewire(net, grid, changed, warn_flat=warn_flat)
+
+
+def _rewire(net: Network, grid: Grid, changed: np.ndarray, *,
+            warn_flat: bool = True) -> Network | None:
+    """:func:`edit_network` given the flat indices ``changed`` of the cells
+    whose label differs (for a caller that needs them too)."""
     if changed.size == 0:
         return net
-    now = new[changed]
+    old = net.labels.reshape(-1)
+    now = grid.labels.reshape(-1)[changed]
     obstacle = now == OBSTACLE
     if not ((old[changed] == FREE) & (obstacle | (now == SOURCE))).all():
         return None
@@ -751,8 +757,7 @@ def _open_edges(net: Network, cells: tuple[np.ndarray, ...]) -> tuple[tuple, tup
             else:
                 keep = (pair < n - 1) if ok is None else ok
                 idx = pair[keep]
-            at = list(cells)
-            at = [v[keep] for v in at]
+            at = [v[keep] for v in cells]
             at[a] = idx
             ga[tuple(at)] = 0.0
         g.append(ga)

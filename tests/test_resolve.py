@@ -116,7 +116,8 @@ def test_carried_fine_level_is_the_fresh_one_bit_for_bit(case):
         solve_network(old, method="multigrid", tol=1e-10)  # its fine level and right-hand side
         new = edit_network(old, after)
         fresh = rg.build_network(after, wall=wall)
-    carried = carry_fine_level(old, new)
+    changed = np.flatnonzero(before.labels.reshape(-1) != after.labels.reshape(-1))
+    carried = carry_fine_level(old, new, changed)
     F, G = fine_level(new), fine_level(fresh)
     assert F.box == G.box and F.per == G.per
     for name in ("unknown", "d", "leak", "w"):
@@ -131,13 +132,15 @@ def test_carried_fine_level_is_the_fresh_one_bit_for_bit(case):
 
 
 def test_resolve_is_the_solve_of_a_fresh_network_bit_for_bit():
-    g = rg.gallery.boxes((160, 150), seed=5)
+    g = rg.gallery.boxes((256, 240), seed=5)
     f = rg.solve(g, method="multigrid")
-    edited = new_obstacles(g, np.s_[90:100, 30:45])
+    edited = new_obstacles(g, np.s_[150:160, 50:65])
     up = rg.resolve(f, edited, method="multigrid")
-    assert "multigrid-fine" in up.network._cache
+    assert "multigrid-fine" in up.network._cache and up.info["window_solves"] == 1
+    window = _edit_window(edited, np.flatnonzero(g.labels != edited.labels))
+    assert window is not None
     fresh, *_ = solve_network(rg.build_network(edited), method="multigrid", x0=f.phi,
-                              window=_edit_window(g, edited))
+                              window=window)
     assert np.array_equal(up.phi, fresh)
 
 

@@ -11,7 +11,7 @@ from .._validation import check_choice, check_tol, check_workers
 from ..exceptions import GridError
 from ..field import Field
 from ..grid import Grid
-from ..network import Network, build_network, edit_network
+from ..network import Network, _rewire, build_network
 from ._amg import solve_amg
 from ._direct import direct_memory_estimate, solve_direct
 from ._multigrid import Hierarchy, build_hierarchy, carry_fine_level, solve_multigrid
@@ -131,7 +131,7 @@ def solve_network(
         return phi, method, info
     if method == "multigrid":
         phi, info = solve_multigrid(net, tol=tol, maxiter=maxiter, x0=x0, floor=floor,
-                                    workers=workers, window=window if x0 is not None else None)
+                                    workers=workers, window=window)
         return phi, method, info
     A, b = net.reduced_system()
     if method == "direct":
@@ -290,27 +290,18 @@ WINDOW_MARGIN = 32
 WINDOW_MAX_FRACTION = 0.125
 
 
-def _edit_window(before: Grid, after: Grid) -> tuple | None:
-    """The box ``(lo, hi)`` around the cells whose label changed, widened by
-    ``WINDOW_MARGIN`` (periodic axes whole); None where no cell changed, the
-    grid has more than three axes or the box would exceed
+def _edit_window(grid: Grid, changed: np.ndarray) -> tuple | None:
+    """The box ``(lo, hi)`` around the cells of the flat indices ``changed``,
+    widened by ``WINDOW_MARGIN`` (periodic axes whole); None where no cell
+    changed, the grid has more than three axes or the box would exceed
     ``WINDOW_MAX_FRACTION`` of the cells."""
-    if after.ndim > 3:
+    if grid.ndim > 3 or changed.size == 0:
         return None
-    changed = before.labels != after.labels
     lo, hi = [], []
-    for a in range(after.ndim):
-        n = after.shape[a]
-        hit = np.flatnonzero(changed.any(axis=tuple(b for b in range(after.ndim) if b != a)))
-        if hit.size == 0:
-            return None
-        if after.periodic[a]:
-            lo.append(0)
-            hi.append(n)
-        else:
-            lo.append(max(int(hit[0]) - WINDOW_MARGIN, 0))
-            hi.append(min(int(hit[-1]) + 1 + WINDOW_MARGIN, n))
-    if np.prod([b - a for a, b in zip(lo, hi)]) > WINDOW_MAX_FRACTION * after.size:
+    for n, per, c in zip(grid.shape, grid.periodic, np.unravel_index(changed, grid.shape)):
+        lo.append(0 if per else max(int(c.min()) - WINDOW_MARGIN, 0))
+        hi.append(n if per else min(int(c.max()) + 1 + WINDOW_MARGIN, n))
+    if np.prod([b - a for a, b in zip(lo, hi)]) > WINDOW_MAX_FRACTION * grid.size:
         return None
     return tuple(lo), tuple(hi)
 
@@ -405,10 +396,13 @@ def resolve(
                         f"got {grid.shape}")
     check_choice("method", method, METHODS)
     old = previous.network
-    net = edit_network(old, grid) if _same_circuit(previous.grid, grid) else None
-    window = None if net is None else _edit_window(previous.grid, grid)
-    if net is not None and net is not old:
-        carry_fine_level(old, net)
+    net = window = None
+    if _same_circuit(previous.grid, grid):
+        changed = np.flatnonzero(old.labels.reshape(-1) != grid.labels.reshape(-1))
+        net = _rewire(old, grid, changed)
+        if net is not None and net is not old:
+            carry_fine_level(old, net, changed)
+            window = _edit_window(grid, changed)
     if net is None:
         if not old.nominal:
             raise GridError(

@@ -32,7 +32,7 @@ import scipy.sparse as sp
 
 from .._gridgraph import grid3
 from ..exceptions import ConvergenceWarning
-from ..network import Network, _axis_slice
+from ..network import Network, _axis_slice, window_network
 from . import _kernels as K
 from ._direct import factorize
 
@@ -644,10 +644,11 @@ def fine_level(net: Network) -> GridLevel | GraphLevel:
     return fine
 
 
-def carry_fine_level(old: Network, new: Network) -> bool:
-    """Seed the fine level of ``new``, an edit of ``old`` that fixed some of
-    its unknowns and kept its conductances (``bc="dirichlet"``), from
-    ``old``'s cached one; False (nothing done) where there is none to carry.
+def carry_fine_level(old: Network, new: Network, changed: np.ndarray) -> bool:
+    """Seed the fine level of ``new``, an edit of ``old`` that fixed its
+    unknowns at the flat indices ``changed`` and kept its conductances
+    (``bc="dirichlet"``), from ``old``'s cached one; False (nothing done)
+    where there is none to carry.
 
     Only the cells within two of the edited ones are computed again, by the
     kernels of a fresh build on a view of them, so the level -- and the
@@ -660,7 +661,6 @@ def carry_fine_level(old: Network, new: Network) -> bool:
             or "multigrid-fine" in new._cache or "multigrid" in new._cache):
         return False
     shape3 = _shape3(new.shape)
-    changed = np.flatnonzero(old.labels.reshape(-1) != new.labels.reshape(-1))
     if changed.size == 0:
         return False
     at = np.unravel_index(changed, shape3)
@@ -736,7 +736,6 @@ def _shape3(shape) -> tuple[int, int, int]:
 def _fine_vectors(net: Network, F, x0, shift: float):
     """Right-hand side, start vector and leak in the layout of the fine level
     ``F``, for the unknowns ``y = phi - shift``."""
-    unk = net.unknown
     if net.ndim <= 3:
         shape3 = _shape3(net.shape)
         box = F.box
@@ -756,16 +755,21 @@ def _fine_vectors(net: Network, F, x0, shift: float):
             else:
                 b.setflags(write=False)
                 F.rhs = (net.v_fixed, shift, b)
-        y = F.vec()
-        if x0 is not None:
-            np.subtract(x0.reshape(shape3)[box], shift, out=y, where=F.unknown)
-        leak = F.leak
     else:
         _, bphi = net.reduced_system()
-        leak = F.leak
-        b = bphi - shift * leak
-        y = np.zeros(F.n) if x0 is None else x0[unk] - shift
-    return b, y, leak
+        b = bphi - shift * F.leak
+    y = F.vec()
+    if x0 is not None:
+        _start_vector(net, F, x0, shift, y)
+    return b, y, F.leak
+
+
+def _start_vector(net: Network, F, x0: np.ndarray, shift: float, y: np.ndarray) -> None:
+    """``y = x0 - shift`` at the unknowns of the fine level ``F`` (its layout)."""
+    if net.ndim <= 3:
+        np.subtract(x0.reshape(_shape3(net.shape))[F.box], shift, out=y, where=F.unknown)
+    else:
+        y[:] = x0[net.unknown] - shift
 
 
 #: Held by the one solve at a time that runs threaded kernels; a solve that
@@ -892,23 +896,23 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
     goal = min(tol, floor) * norm if floor is not None else target
     if maxiter is None:
         maxiter = 200
-    if x0 is None:  # y = 0: the residual is b
-        np.copyto(r, b)
-    else:
+
+    def true_residual() -> float:  # r = b - A y
         F.apply(y, q, workers)
         np.subtract(b, q, out=r)
-    rn = float(np.linalg.norm(r))
+        return float(np.linalg.norm(r))
+
+    if x0 is None:  # y = 0: the residual is b
+        np.copyto(r, b)
+        rn = float(np.linalg.norm(r))
+    else:
+        rn = true_residual()
     local = 0
     if window is not None and x0 is not None and rn > goal:
         x0 = _solve_window(net, x0, window, tol=tol, floor=floor, workers=workers, norm=norm)
         local = 1
-        if net.ndim <= 3:
-            np.subtract(x0.reshape(_shape3(net.shape))[F.box], shift, out=y, where=F.unknown)
-        else:
-            y[:] = x0[net.unknown] - shift
-        F.apply(y, q, workers)
-        np.subtract(b, q, out=r)
-        rn = float(np.linalg.norm(r))
+        _start_vector(net, F, x0, shift, y)
+        rn = true_residual()
     history = [rn / norm]
     yf, rf, pf, qf, zf = (v.reshape(-1) for v in (y, r, p, q, z))
     it = 0
@@ -949,9 +953,7 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
             update_p(rz_new / rz)
             rz = rz_new
         # the recursive residual can drift from the true one at tight tolerances
-        F.apply(y, q, workers)
-        np.subtract(b, q, out=r)
-        rn = float(np.linalg.norm(r))
+        rn = true_residual()
         history[-1] = rn / norm
     converged = rn <= target
     if not converged and warn:
@@ -987,8 +989,6 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
 def _solve_window(net: Network, x0: np.ndarray, window, *, tol, floor, workers, norm):
     """``x0`` with the cells of ``window`` solved for, the rest held (to a
     share of the whole grid's absolute tolerance ``tol * norm``)."""
-    from ..network import window_network
-
     lo, hi = window
     sub, where = window_network(net, x0, lo, hi)
     phi, _ = _solve(sub, tol=WINDOW_TOL_SHARE * tol, maxiter=WINDOW_MAXITER, x0=x0[where],
