@@ -7,7 +7,8 @@ import numpy as np
 from ._validation import check_integer
 from .grid import FREE, GOAL, OBSTACLE, SOURCE, Grid
 
-__all__ = ["boxes", "chain", "corridor", "maze", "problem_a", "problem_b", "room", "u_trap"]
+__all__ = ["boxes", "chain", "corridor", "maze", "problem_a", "problem_b", "room", "rooms",
+           "u_trap"]
 
 
 def chain(n: int = 10, *, spacing: float = 1.0) -> Grid:
@@ -84,52 +85,106 @@ def boxes(
     return Grid(labels)
 
 
-def maze(cells: int = 20, *, corridor: int = 1, seed: int = 0) -> Grid:
+def maze(cells: int = 20, *, corridor: int = 1, seed: int = 0, ndim: int = 2) -> Grid:
     """A perfect maze (a random spanning tree) with corridors ``corridor`` wide.
 
-    The grid has ``cells * (corridor + 1) + 1`` cells per side; the goal is
-    the top-left corridor cell, so the farthest cells are reached only along
-    paths of thousands of cells for large ``cells``.  Built by a randomised
-    depth-first search (iterative, seeded).
+    The grid has ``cells * (corridor + 1) + 1`` cells per side, along each of
+    ``ndim`` axes; the goal is the first corridor cell (``(1, 1, ...)``), so
+    the farthest cells are reached only along paths of thousands of cells
+    for large ``cells``.  Built by a randomised depth-first search
+    (iterative, seeded).
 
     >>> import resistgrid as rg
     >>> g = rg.gallery.maze(4, seed=1)
     >>> g.shape
     (9, 9)
+    >>> rg.gallery.maze(10, ndim=3).shape      # a 3-D maze of 1-cell corridors
+    (21, 21, 21)
     """
+    cells = check_integer("cells", cells, minimum=1)
+    corridor = check_integer("corridor", corridor, minimum=1)
+    ndim = check_integer("ndim", ndim, minimum=1)
     rng = np.random.default_rng(seed)
     step = corridor + 1
     n = cells * step + 1
-    labels = np.full((n, n), OBSTACLE, dtype=np.int8)
-    visited = np.zeros((cells, cells), dtype=bool)
-    stack = [(0, 0)]
-    visited[0, 0] = True
+    labels = np.full((n,) * ndim, OBSTACLE, dtype=np.int8)
+    visited = np.zeros((cells,) * ndim, dtype=bool)
+    start = (0,) * ndim
+    stack = [start]
+    visited[start] = True
 
-    def carve(r, c):
-        r0, c0 = 1 + r * step, 1 + c * step
-        labels[r0 : r0 + corridor, c0 : c0 + corridor] = FREE
+    def carve(lo, hi):
+        labels[tuple(slice(a, b) for a, b in zip(lo, hi))] = FREE
 
-    carve(0, 0)
-    moves = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)])
+    def room_box(c):
+        lo = [1 + x * step for x in c]
+        return lo, [x + corridor for x in lo]
+
+    carve(*room_box(start))
+    # the 2-D order of moves (right, down, left, up) kept, so seeds draw the same mazes
+    moves = [tuple(s if i == a else 0 for i in range(ndim))
+             for s in (1, -1) for a in reversed(range(ndim))]
     while stack:  # one iteration per maze cell, not per grid cell
-        r, c = stack[-1]
-        nb = [(r + dr, c + dc) for dr, dc in moves
-              if 0 <= r + dr < cells and 0 <= c + dc < cells and not visited[r + dr, c + dc]]
+        c = stack[-1]
+        nb = [tuple(x + d for x, d in zip(c, m)) for m in moves]
+        nb = [q for q in nb if all(0 <= x < cells for x in q) and not visited[q]]
         if not nb:
             stack.pop()
             continue
-        nr, nc = nb[int(rng.integers(len(nb)))]
-        visited[nr, nc] = True
-        carve(nr, nc)
-        # open the wall between (r, c) and (nr, nc)
-        r0 = 1 + min(r, nr) * step
-        c0 = 1 + min(c, nc) * step
-        if nr != r:
-            labels[r0 + corridor : r0 + step, 1 + c * step : 1 + c * step + corridor] = FREE
-        else:
-            labels[1 + r * step : 1 + r * step + corridor, c0 + corridor : c0 + step] = FREE
-        stack.append((nr, nc))
-    labels[1, 1] = GOAL
+        q = nb[int(rng.integers(len(nb)))]
+        visited[q] = True
+        lo_c, hi_c = room_box(c)
+        lo_q, hi_q = room_box(q)
+        carve(*room_box(q))
+        # open the wall between the two corridor cells
+        carve([min(a, b) for a, b in zip(lo_c, lo_q)], [max(a, b) for a, b in zip(hi_c, hi_q)])
+        stack.append(q)
+    labels[(1,) * ndim] = GOAL
+    return Grid(labels)
+
+
+def rooms(shape=(64, 64, 64), *, room: int = 8, seed: int = 0, goal=None) -> Grid:
+    """Rooms joined by 1-cell doors, in any dimension.
+
+    Walls one cell thick split every axis into rooms of ``room`` cells (the
+    last room along an axis takes what is left); every wall between two
+    neighbouring rooms has exactly one door, a single free cell at a seeded
+    random place.  The goal (default: the centre of the first room, in the
+    corner of the grid) makes the far rooms the deepest: the potential
+    drops by orders of magnitude at every door.
+
+    >>> import resistgrid as rg
+    >>> g = rg.gallery.rooms((17, 17, 17), room=8)
+    >>> g.shape, int((g.labels == rg.OBSTACLE).sum())     # 3 walls, 12 doors
+    ((17, 17, 17), 805)
+    """
+    shape = tuple(check_integer("shape", s, minimum=1) for s in np.atleast_1d(shape))
+    room = check_integer("room", room, minimum=1)
+    rng = np.random.default_rng(seed)
+    step = room + 1
+    labels = np.zeros(shape, dtype=np.int8)
+    walls = [np.arange(room, n - 1, step) for n in shape]  # a room after every wall
+    for a, w in enumerate(walls):
+        sl = [slice(None)] * len(shape)
+        sl[a] = w
+        labels[tuple(sl)] = OBSTACLE
+    counts = [len(w) + 1 for w in walls]
+    for a, w in enumerate(walls):
+        for r in np.ndindex(*counts):
+            if r[a] >= len(w):
+                continue
+            door = []
+            for b, n in enumerate(shape):
+                if b == a:
+                    door.append(int(w[r[a]]))
+                    continue
+                lo = r[b] * step
+                hi = min(lo + room, n)
+                door.append(int(rng.integers(lo, hi)))
+            labels[tuple(door)] = FREE
+    if goal is None:
+        goal = tuple(min(room, n) // 2 for n in shape)
+    labels[tuple(goal)] = GOAL
     return Grid(labels)
 
 
