@@ -145,6 +145,9 @@ def test_auto_choice(monkeypatch):
     assert rg.solve_robust(grid).info["factorization"] == "superlu"
     labels = np.pad(np.zeros((4, 4, 4), np.int8), 1, constant_values=1)
     labels[2, 2, 2] = rg.GOAL
+    # 3-D: the multigrid levels, or SuperLU for a tree of long corridors
+    assert rg.solve_robust(rg.Grid(labels)).info["factorization"] == "multigrid"
+    monkeypatch.setattr(P, "MG_TORTUOSITY", 0)
     assert rg.solve_robust(rg.Grid(labels)).info["factorization"] == "superlu"
 
 

@@ -11,14 +11,19 @@ loss -- one factorisation and substitutions in an extended exponent range,
 or level by level in float64 -- and returns a :class:`RobustField`.  On 2-D
 grids the first solve is a compiled nested dissection
 (:mod:`resistgrid.solvers.nested_dissection`), SuperLU's factors serve the extended
-substitutions.
+substitutions.  On grids of three or more axes (3-D worlds, an arm's
+configuration space) the levels are multigrid solves
+(:func:`multigrid_levels`): memory linear in the cells, where SuperLU's
+factors of open 3-D space would not fit.
 """
 
 from __future__ import annotations
 
 from ._field import RobustField
 from ._levels import DEFAULT_THRESHOLD, level_scheme
-from ._solve import FACTORIZATIONS, ND_DEPTH_LIMIT, SCHEMES, solve_robust
+from ._multigrid import MG_THRESHOLD, multigrid_levels
+from ._solve import FACTORIZATIONS, MG_TORTUOSITY, ND_DEPTH_LIMIT, SCHEMES, solve_robust
 
-__all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "ND_DEPTH_LIMIT", "SCHEMES", "RobustField",
-           "level_scheme", "solve_robust"]
+__all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "MG_THRESHOLD", "MG_TORTUOSITY",
+           "ND_DEPTH_LIMIT", "SCHEMES", "RobustField", "level_scheme", "multigrid_levels",
+           "solve_robust"]

@@ -12,24 +12,57 @@ from ..exceptions import ParameterError
 from ..grid import GOAL, Grid
 from ..network import BCS, WALLS, Network, build_network
 from ..solvers._direct import cached_factorization
-from ..solvers.nested_dissection import goal_depth, solve_network_nd
+from ..solvers.nested_dissection import goal_depth, goal_depth_nd, solve_network_nd
 from ._extended import extended_lu_solve
 from ._field import RobustField, goal_conductance
 from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
+from ._multigrid import multigrid_levels
 
-__all__ = ["FACTORIZATIONS", "ND_DEPTH_LIMIT", "SCHEMES", "seed_cells", "solve_robust"]
+__all__ = ["FACTORIZATIONS", "MG_MIN_DEGREE", "MG_TORTUOSITY", "ND_DEPTH_LIMIT", "SCHEMES",
+           "corridors", "mean_degree", "seed_cells", "solve_robust"]
 
 #: The ways :func:`solve_robust` reaches below float64's range.
 SCHEMES = ("extended", "levels")
 
 #: The factorisations :func:`solve_robust` can use for its first solve.
-FACTORIZATIONS = ("auto", "nested-dissection", "superlu")
+FACTORIZATIONS = ("auto", "nested-dissection", "superlu", "multigrid")
 
 #: ``factorization="auto"`` starts with the nested dissection only where every
 #: goal-connected cell is at most this many steps from a goal: deeper grids
 #: (mazes) tend to fall below float64's range, which only the SuperLU factors'
 #: extended substitutions reach, and SuperLU factors them cheaply.
 ND_DEPTH_LIMIT = 2000
+
+#: ``factorization="auto"`` on grids of three or more axes uses the multigrid
+#: levels unless the grid is made of corridors: the farthest goal-connected
+#: cell is more than this many times the sum of the grid's sides away from a
+#: goal, or an unknown has fewer than :data:`MG_MIN_DEGREE` unknown neighbours
+#: on average.  Along a corridor the potential falls a fixed factor per cell, a
+#: multigrid level resolves only a few dozen cells of it, and SuperLU factors
+#: such a grid cheaply.
+MG_TORTUOSITY = 4
+MG_MIN_DEGREE = 3.0
+
+
+def mean_degree(net: Network) -> float:
+    """Unknown neighbours per unknown, across conducting edges."""
+    unk = net.unknown
+    edges = 0
+    for a in range(net.ndim):
+        up = np.roll(unk, -1, axis=a)
+        both = unk & up
+        if not net.periodic[a]:
+            sl = [slice(None)] * net.ndim
+            sl[a] = slice(0, net.shape[a] - 1)
+            both = both[tuple(sl)]
+        edges += int((both & (net.g[a] > 0)).sum())
+    return 2.0 * edges / max(int(unk.sum()), 1)
+
+
+def corridors(net: Network, seeds: np.ndarray) -> bool:
+    """Whether ``net`` is made of corridors (see :data:`MG_TORTUOSITY`)."""
+    return (mean_degree(net) < MG_MIN_DEGREE
+            or goal_depth_nd(net.unknown, seeds, net.periodic) > MG_TORTUOSITY * sum(net.shape))
 
 
 def seed_cells(net: Network, bu: np.ndarray) -> np.ndarray:
@@ -75,17 +108,25 @@ def solve_robust(
         the factors falls outside about 1e-120 to 1e30, beyond what its block
         arithmetic keeps exact).  ``"levels"``: the level scheme, one
         factorisation per level (an independent route to the same numbers).
-    factorization : {"auto", "nested-dissection", "superlu"}, keyword-only
-        The factorisation of the first, whole-grid solve.
+    factorization : {"auto", "nested-dissection", "superlu", "multigrid"}, keyword-only
+        The factorisation of the first, whole-grid solve (``"multigrid"``:
+        none, see below).
         ``"nested-dissection"`` (2-D grids without periodic axes): dense
         Schur complements over a geometric dissection, on ``workers``
         threads (:func:`resistgrid.solvers.nested_dissection.nd_solve`).  ``"superlu"``:
         SuperLU's sparse LU, whose factors the extended substitutions read.
-        ``"auto"``: the nested dissection where it applies and every
-        goal-connected cell is at most :data:`ND_DEPTH_LIMIT` steps from a
-        goal, SuperLU otherwise.  Where the nested dissection's solve falls
-        below the threshold, ``scheme="extended"`` factors with SuperLU as
-        well.
+        ``"multigrid"``: the level scheme with a multigrid solve per level
+        (:func:`resistgrid.precision.multigrid_levels`; ``scheme`` and
+        ``threshold`` do not apply), memory linear in the cells, for 3-D
+        worlds and configuration spaces whose open space makes SuperLU's
+        factors large.  ``"auto"``: on 2-D grids the nested dissection where
+        it applies and every goal-connected cell is at most
+        :data:`ND_DEPTH_LIMIT` steps from a goal, SuperLU otherwise; on grids
+        of three or more axes the multigrid levels, unless the grid is a
+        grid of corridors (:data:`MG_TORTUOSITY`, :data:`MG_MIN_DEGREE`),
+        then SuperLU.  Where
+        the nested dissection's solve falls below the threshold,
+        ``scheme="extended"`` factors with SuperLU as well.
     workers : int, optional, keyword-only
         Threads for the nested dissection (default: every numba thread).
 
@@ -164,11 +205,14 @@ def solve_robust(
     log_u[(net.labels == GOAL).ravel()] = 0.0
     sizes: list[int] = []
     used = "none"
+    mg = None
     if nu:
-        A, _ = net.reduced_system()
         bu = goal_conductance(net)[unk]
         conn = goal_connected(net).ravel()[unk]
         flat = net.ndim == 2 and not any(net.periodic)
+        use_mg = factorization == "multigrid" or (
+            factorization == "auto" and net.ndim >= 3 and net.cache.lu is None
+            and not corridors(net, seed_cells(net, bu)))
         if factorization == "nested-dissection" and not flat:
             raise ParameterError("factorization='nested-dissection' needs a 2-D grid without "
                             f"periodic axes; got shape {net.shape} with periodic={net.periodic}")
@@ -177,7 +221,13 @@ def solve_robust(
                 net.unknown, seed_cells(net, bu)) <= ND_DEPTH_LIMIT
         else:
             use_nd = factorization == "nested-dissection"
-        if use_nd:
+        # the multigrid levels assemble no matrix of the whole grid
+        A = None if use_mg else net.reduced_system()[0]
+        if use_mg:
+            mg_log_u, sizes, mg = multigrid_levels(
+                net, goal_connected(net) & net.unknown, workers=workers)
+            used = "multigrid" + ("+superlu" if mg["superlu"] else "")
+        elif use_nd:
             x = solve_network_nd(net, bu, workers=workers)
             used = "nested-dissection"
         else:
@@ -185,7 +235,9 @@ def solve_robust(
             x = lu.solve(bu)
             used = "superlu"
         Lr = None
-        if scheme == "extended" and not (x[conn] > tau).all():
+        if use_mg:
+            Lr = mg_log_u.ravel()[unk]
+        elif scheme == "extended" and not (x[conn] > tau).all():
             Lr = extended_lu_solve(cached_factorization(A, net.cache, net.ndim), bu)
             used += "+superlu" if use_nd else ""
         if Lr is None:
@@ -193,7 +245,7 @@ def solve_robust(
             # schemes is then the whole answer), the level scheme was asked
             # for, or the conductances are too far apart for the block arithmetic
             Lr, sizes = level_scheme(A, x, conn, tau, ndim=net.ndim)
-        else:
+        elif not use_mg:
             Lr[~conn] = -np.inf
             sizes = [nu]
         log_u[unk] = Lr
@@ -212,7 +264,8 @@ def solve_robust(
         iterations=0,
         residual_history=[],
         info={"levels": len(sizes), "level_sizes": sizes, "time": dt, "threshold": tau,
-              "factorization": used, "workers": workers},
+              "factorization": used, "workers": workers,
+              **({} if mg is None else {"multigrid_iterations": mg["iterations"]})},
         log_u=log_u,
         levels=max(len(sizes), 1),
         level_sizes=sizes,

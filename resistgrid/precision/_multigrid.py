@@ -1,0 +1,173 @@
+"""The level scheme on multigrid solves: :math:`\\ln u` in 3-D and on periodic
+grids without a sparse factorisation of the whole grid.
+
+Each level is a multigrid solve (:func:`resistgrid.solvers.multigrid.solve_multigrid`)
+for :math:`u` on the cells still unresolved, the resolved cells next to them
+held at their values rescaled to order one; a multigrid solve keeps about
+fifteen digits relative to its largest value, so a level accepts the cells
+above :data:`MG_THRESHOLD` of it.  Where progress stalls (a tree of long
+corridors, which falls a fixed factor per cell and would need a level every
+few dozen cells), the cells left are solved at once with SuperLU's factors
+and the extended-range substitutions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+
+from ..exceptions import ConvergenceWarning
+from ..grid import GOAL
+from ..network import Network
+from ..network._network import SolverCache
+from ..solvers._direct import factorize
+from ..solvers.multigrid import solve_multigrid
+from ._extended import extended_lu_solve
+from ._levels import level_scheme
+
+__all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_THRESHOLD", "conducting_dilation",
+           "multigrid_levels", "u_network"]
+
+#: A multigrid level accepts the cells whose value exceeds this fraction of
+#: its boundary data (the float64 solve keeps ~1e-15 of it: the accepted
+#: cells carry a relative error below ~1e-6).
+MG_THRESHOLD = 1e-12
+#: Relative residual the level solves iterate towards (while it still falls).
+MG_FLOOR = 1e-17
+#: Levels after which the cells left go to SuperLU's extended substitutions.
+MG_MAX_LEVELS = 24
+#: A level whose solve stops above this relative residual raises its own
+#: acceptance threshold to this many times its residual.
+_MARGIN = 1e3
+
+
+def u_network(net: Network, fixed: np.ndarray, v_fixed: np.ndarray, *,
+              share_cache: bool = False) -> Network:
+    """The network of the hitting probability: the same conductances, the
+    nodes in ``fixed`` held at ``v_fixed``, the wall rail at 0 V, and the
+    unknowns measured from 0 V (so the multigrid's iterate is ``u`` itself and
+    its rounding is relative to ``u``)."""
+    return dataclasses.replace(net, fixed=fixed, v_fixed=v_fixed, v_wall=0.0, high=0.0, low=1.0,
+                               cache=net.cache if share_cache else SolverCache())
+
+
+def conducting_dilation(net: Network, mask: np.ndarray) -> np.ndarray:
+    """``mask`` and every cell joined to it by a conducting edge."""
+    out = mask.copy()
+    for a in range(net.ndim):
+        joined = net.g[a] > 0
+        n = net.shape[a]
+        if net.periodic[a]:
+            up = np.roll(mask, -1, axis=a)  # the cell above, i + 1 (mod n)
+            out |= up & joined
+            out |= np.roll(mask & joined, 1, axis=a)
+        else:
+            lo = [slice(None)] * net.ndim
+            hi = [slice(None)] * net.ndim
+            lo[a], hi[a] = slice(0, n - 1), slice(1, n)
+            lo, hi = tuple(lo), tuple(hi)
+            out[lo] |= mask[hi] & joined
+            out[hi] |= mask[lo] & joined
+    return out
+
+
+def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_THRESHOLD,
+                     workers: int = 1, max_levels: int = MG_MAX_LEVELS):
+    """``ln u`` at every cell of ``net`` by multigrid levels.
+
+    Parameters
+    ----------
+    net : Network
+    conn : bool ndarray of the grid's shape
+        The goal-connected unknowns (``-inf`` everywhere else that is not a goal).
+    threshold : float, keyword-only
+        A level's acceptance threshold, relative to its boundary data.
+    workers : int, keyword-only
+        Threads of the multigrid solves.
+    max_levels : int, keyword-only
+        Multigrid levels after which the cells left are solved with SuperLU.
+
+    Returns
+    -------
+    log_u : ndarray of the grid's shape
+    sizes : list of int
+        Unknowns of every level (the last one SuperLU's where it took over).
+    info : dict
+        ``iterations`` (per multigrid level) and ``superlu`` (the unknowns
+        SuperLU finished, 0 if none).
+
+    Notes
+    -----
+    Level :math:`k` solves :math:`A_{RR}\\,y = -A_{RF}\\,u_F / s` on the
+    unresolved cells :math:`R`, the resolved cells :math:`F` next to them held
+    at their values over :math:`s = \\max_F u`.  Both :math:`A_{RR}^{-1}` and
+    :math:`-A_{RF}` are non-negative, so a relative error of the boundary data
+    reaches the level's cells no larger: the levels' errors add, they do not
+    multiply.  The accepted cells are those with :math:`y > \\tau` (the
+    threshold), :math:`\\ln u = \\ln y + \\ln s`.
+    """
+    shape = net.shape
+    goal = net.fixed & (net.labels == GOAL)
+    log_u = np.full(shape, -np.inf)
+    log_u[goal] = 0.0
+    R = conn.copy()
+    v = goal.astype(np.float64)
+    offset = 0.0
+    sizes: list[int] = []
+    its: list[int] = []
+    start = None
+    while R.any():
+        if len(its) >= max_levels:
+            break
+        first = not sizes
+        sub = u_network(net, ~R, v, share_cache=first and R.sum() == net.unknown.sum())
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            y, info = solve_multigrid(sub, tol=1e-13, maxiter=80, floor=MG_FLOOR,
+                                      workers=workers, x0=start)
+        tau = max(threshold, _MARGIN * info["history"][-1])
+        acc = R & (y > tau)
+        sizes.append(int(R.sum()))
+        its.append(int(info["iterations"]))
+        if not acc.any():
+            break
+        log_u[acc] = np.log(y[acc]) + offset
+        R &= ~acc
+        if not R.any():
+            break
+        v, new = _boundary_data(net, log_u, R)
+        # the level's own values below its threshold, rescaled, start the next one
+        with np.errstate(under="ignore", over="ignore"):
+            start = np.where(R, np.clip(y, 0.0, None) * np.exp(offset - new), 0.0)
+        offset = new
+    rest = int(R.sum())
+    if rest:
+        _superlu_rest(net, log_u, R)
+        sizes.append(rest)
+    return log_u, sizes, {"iterations": its, "superlu": rest}
+
+
+def _boundary_data(net: Network, log_u: np.ndarray, R: np.ndarray):
+    """The resolved cells next to ``R`` at ``u / s``; 0 elsewhere; and ``ln s``."""
+    front = conducting_dilation(net, R) & ~R & np.isfinite(log_u)
+    s = float(log_u[front].max())
+    v = np.zeros(net.shape)
+    v[front] = np.exp(log_u[front] - s)
+    return v, s
+
+
+def _superlu_rest(net: Network, log_u: np.ndarray, R: np.ndarray) -> None:
+    """Fill ``log_u`` on ``R`` from its resolved neighbours with SuperLU's
+    factors of ``A_RR`` (extended-range substitutions, the float64 level
+    scheme where those do not apply)."""
+    v, s = _boundary_data(net, log_u, R)
+    sub = u_network(net, ~R, v)
+    A, b = sub.reduced_system()
+    with np.errstate(under="ignore"):
+        lu = factorize(A, net.ndim)
+        L = extended_lu_solve(lu, b)
+        if L is None:
+            L, _ = level_scheme(A, lu.solve(b), np.ones(b.size, bool), 1e-280, ndim=net.ndim)
+    log_u[R] = L + s

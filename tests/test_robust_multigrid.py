@@ -1,0 +1,150 @@
+"""The precision-robust potential by multigrid levels (3-D worlds, periodic
+configuration spaces) against SuperLU's extended substitutions."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import resistgrid as rg
+from resistgrid.arm import problem_c
+from resistgrid.connectivity import goal_connected
+from resistgrid.network import build_network
+from resistgrid.paths import valid_cells
+from resistgrid.precision import MG_THRESHOLD, multigrid_levels
+from resistgrid.precision._multigrid import conducting_dilation
+
+#: A level iterates to a relative residual near 1e-16 and accepts values above
+#: MG_THRESHOLD (1e-12) of its data, so an accepted cell carries a relative error
+#: of about 1e-16 / 1e-12 at worst (2.3e-7 measured on rooms 48^3); the levels'
+#: errors add.  ln u must agree with the exact route to this.
+LOG_TOL = 10 * 1e-16 / MG_THRESHOLD
+
+
+def agree(grid, **kw):
+    m = rg.solve_robust(grid, factorization="multigrid", **kw)
+    s = rg.solve_robust(grid, factorization="superlu", **kw)
+    fin = np.isfinite(s.log_u)
+    np.testing.assert_array_equal(np.isfinite(m.log_u), fin)
+    np.testing.assert_array_equal(m.log_u[~fin], s.log_u[~fin])
+    err = np.abs(m.log_u[fin] - s.log_u[fin])
+    assert err.max() <= LOG_TOL, err.max()
+    return m, s
+
+
+def test_rooms_several_levels_match_superlu():
+    g = rg.gallery.rooms((27, 27, 27), room=4)
+    m, _ = agree(g)
+    assert m.info["factorization"] == "multigrid"
+    assert m.levels >= 2  # the far rooms fall below a level's threshold
+    assert m.log10_u[np.isfinite(m.log_u)].min() < -20
+    assert len(m.info["multigrid_iterations"]) == m.levels
+
+
+def test_auto_picks_multigrid_for_open_3d_and_superlu_for_a_maze():
+    assert rg.solve_robust(rg.gallery.rooms((20, 20, 20), room=6)).info["factorization"] \
+        == "multigrid"
+    assert rg.solve_robust(rg.gallery.maze(10, ndim=3)).info["factorization"] == "superlu"
+    # 2-D keeps its factorisations
+    assert rg.solve_robust(rg.gallery.boxes((40, 40))).info["factorization"] \
+        == "nested-dissection"
+
+
+def test_maze_forced_onto_multigrid_finishes_with_superlu():
+    """A tree of 1-cell corridors falls 0.268 per cell: the multigrid levels
+    stall and SuperLU finishes the cells left, far below float64's range."""
+    m, _ = agree(rg.gallery.maze(10, ndim=3))
+    assert m.info["factorization"] == "multigrid+superlu"
+    assert m.log10_u[np.isfinite(m.log_u)].min() < -300
+
+
+def test_corridor_decay_below_underflow():
+    """2-D corridor of 1200 cells: ln u at the far end as the exact route has it
+    (about 10^-685.8), through the stalled levels and SuperLU's finish."""
+    g = rg.gallery.corridor(1200)
+    m = rg.solve_robust(g, factorization="multigrid")
+    assert round(float(m.log10_u[1, 1200]), 1) == -685.8
+    assert np.isfinite(m.log_u[1, 1:1201]).all()
+
+
+def test_max_levels_hands_the_rest_to_superlu():
+    g = rg.gallery.rooms((27, 27, 27), room=4)
+    net = build_network(g)
+    conn = goal_connected(net) & net.unknown
+    full, sizes, info = multigrid_levels(net, conn)
+    one, sizes1, info1 = multigrid_levels(net, conn, max_levels=1)
+    assert info["superlu"] == 0 and len(sizes) >= 2
+    assert len(info1["iterations"]) == 1 and info1["superlu"] == sizes1[-1] > 0
+    fin = np.isfinite(full)
+    np.testing.assert_array_equal(np.isfinite(one), fin)
+    assert np.abs(full[fin] - one[fin]).max() <= LOG_TOL
+
+
+def test_periodic_cspace_of_three_links():
+    g = problem_c().cspace(20)
+    assert all(g.periodic)
+    m, _ = agree(g)
+    assert m.info["factorization"] == "multigrid"
+
+
+def test_neumann_walls():
+    agree(rg.gallery.rooms((18, 18, 18), room=5), bc="neumann")
+
+
+def test_every_sampled_start_reaches_in_3d_rooms():
+    g = rg.gallery.rooms((40, 40, 40), room=8)
+    r = rg.solve_robust(g)
+    conn = np.argwhere(goal_connected(r.network))
+    rng = np.random.default_rng(20)
+    starts = conn[rng.choice(len(conn), 150, replace=False)]
+    assert valid_cells(r, starts).all()
+    plain = rg.solve(g, method="multigrid")
+    assert valid_cells(plain, starts).mean() < 0.5  # what the robust field repairs
+
+
+def test_every_cell_has_an_ascending_neighbour_in_log_u():
+    g = rg.gallery.rooms((30, 30, 30), room=6)
+    r = rg.solve_robust(g)
+    net = r.network
+    L = r.log_u
+    conn = goal_connected(net) & net.unknown
+    best = np.full(L.shape, -np.inf)
+    for a in range(L.ndim):
+        n = L.shape[a]
+        lo = [slice(None)] * L.ndim
+        hi = [slice(None)] * L.ndim
+        lo[a], hi[a] = slice(0, n - 1), slice(1, n)
+        lo, hi = tuple(lo), tuple(hi)
+        j = net.g[a] > 0
+        best[lo] = np.maximum(best[lo], np.where(j, L[hi], -np.inf))
+        best[hi] = np.maximum(best[hi], np.where(j, L[lo], -np.inf))
+    assert (best[conn] > L[conn]).all()
+
+
+def test_conducting_dilation_respects_cut_edges_and_wraps():
+    g = rg.Grid(np.zeros((4, 5), np.int8), periodic=(False, True))
+    net = build_network(g.with_goals([(0, 0)]))
+    m = np.zeros((4, 5), bool)
+    m[2, 4] = True
+    d = conducting_dilation(net, m)
+    assert d[2, 0] and d[2, 3] and d[1, 4] and d[3, 4]  # wraps along the periodic axis
+    assert d.sum() == 5
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**16), n=st.integers(6, 16), room=st.integers(2, 5),
+       bc=st.sampled_from(["dirichlet", "neumann"]))
+def test_property_multigrid_levels_match_superlu(seed, n, room, bc):
+    rng = np.random.default_rng(seed)
+    g = rg.gallery.rooms((n, n, n), room=room, seed=seed)
+    free = np.argwhere(g.labels == rg.FREE)
+    goal = tuple(free[rng.integers(len(free))])
+    labels = g.labels.copy()
+    labels[labels == rg.GOAL] = rg.FREE
+    labels[goal] = rg.GOAL
+    agree(rg.Grid(labels), bc=bc)
+
+
+def test_bad_factorization_names_the_choices():
+    with pytest.raises(rg.ParameterError, match="multigrid"):
+        rg.solve_robust(rg.gallery.room(6), factorization="amg")
