@@ -1,6 +1,7 @@
 """Planning on real maps: precision of the three potential forms, MovingAI
-scenarios against Dijkstra, clearance against k, surface-normal accuracy and
-streamline speed.
+scenarios against Dijkstra, clearance against k, surface-normal accuracy,
+streamline speed, and 3-D worlds and a three-link arm's c-space (``--parts
+worlds``).
 
 Run ``python benchmarks/bench_planning.py`` (a few minutes on one core); it
 prints markdown tables.  ``--quick`` runs the small maps only, ``--big`` adds
@@ -330,6 +331,66 @@ def part_speed(args, rng):
     print(table(["follower", "substeps", "cells crossed", "time (ms)", "ns per cell"], rows))
 
 
+# ---------------------------------------------------------------------------
+# F. beyond 2-D: 3-D worlds and a three-link arm's configuration space
+# ---------------------------------------------------------------------------
+def worlds(quick):
+    """The 3-D problems of the table: (name, grid)."""
+    from resistgrid.arm import problem_c
+    out = [("rooms 48^3, 8-cell rooms", lambda: rg.gallery.rooms((48,) * 3, room=8)),
+           ("3-D maze 21^3, 1-cell corridors", lambda: rg.gallery.maze(10, ndim=3)),
+           ("3-link c-space 64^3 (Problem C)", lambda: problem_c().cspace(64))]
+    if not quick:
+        out[1:1] = [("rooms 64^3, 8-cell rooms", lambda: rg.gallery.rooms((64,) * 3, room=8)),
+                    ("rooms 96^3, 16-cell rooms", lambda: rg.gallery.rooms((96,) * 3, room=16)),
+                    ("rooms 128^3, 32-cell rooms",
+                     lambda: rg.gallery.rooms((128,) * 3, room=32))]
+        out.insert(5, ("3-D maze 41^3, 1-cell corridors", lambda: rg.gallery.maze(20, ndim=3)))
+        out.append(("3-link c-space 128^3 (Problem C)", lambda: problem_c().cspace(128)))
+    return out
+
+
+def world_row(name, grid, *, sample, rng):
+    import resource
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        rg.solve(grid, method="multigrid")  # the kernels loaded, outside the timing
+        f, t_plain = timed(rg.solve, grid, method="multigrid")
+        r, t_r = timed(rg.solve_robust, grid)
+    conn = np.argwhere(goal_connected(r.network))
+    pick = conn[rng.choice(len(conn), min(sample, len(conn)), replace=False)]
+    v_plain = float(valid_cells(f, pick, robust=False).mean())
+    v_rob = float(valid_cells(r, pick, robust=False).mean())
+    starts = pick[:40]
+    rg.streamline(r, tuple(starts[0]))
+    paths, t_sl = timed(lambda: [rg.streamline(r, tuple(s)) for s in starts])
+    fin = np.isfinite(r.log_u) & (r.grid.labels == rg.FREE)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    return [name, len(conn), f"{t_plain:.2f}", f"{v_plain:.3f}",
+            f"{t_r:.2f} ({r.info['factorization']}, {r.levels})", f"{t_r / t_plain:.1f}",
+            f"{v_rob:.3f}", f"{r.log10_u[fin].min():.0f}",
+            f"{sum(p.reached for p in paths)}/{len(paths)}", f"{t_sl:.2f}", f"{rss:.1f}"]
+
+
+def part_worlds(args, rng):
+    rg.solve_robust(rg.gallery.rooms((12,) * 3, room=4))  # numba's kernels loaded
+    rows = []
+    for name, make in progress(worlds(args.quick), desc="3-D worlds"):
+        rows.append(world_row(name, make(), sample=min(args.sample, 400), rng=rng))
+        print("  ", rows[-1], file=sys.stderr, flush=True)
+    print("\n### Beyond 2-D: the plain multigrid solve against the robust potential\n")
+    print("plain: `rg.solve(method='multigrid')` of the Dirichlet potential; robust: "
+          "`rg.solve_robust` (its route and levels: multigrid levels, SuperLU's extended "
+          "substitutions for the trees of corridors); valid: the share of sampled "
+          "goal-connected starts with a descent whose streamline reaches the goal; reach: "
+          "40 streamlines of the robust field and their time; peak memory of the process "
+          "so far (GiB).\n")
+    print(table(["world", "connected cells", "plain (s)", "plain valid", "robust (s)",
+                 "robust/plain", "robust valid", "min log10 u", "reach", "40 streamlines (s)",
+                 "peak GiB"], rows))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small maps only")
@@ -339,14 +400,14 @@ def main(argv=None):
                     help="scenarios per map of more than 100k cells")
     ap.add_argument("--sample", type=int, default=2000,
                     help="starts per map for the valid-cell fraction (all if fewer cells)")
-    ap.add_argument("--parts", default="speed,precision,scenarios,clearance,normals")
+    ap.add_argument("--parts", default="speed,precision,scenarios,clearance,normals,worlds")
     args = ap.parse_args(argv)
     if not MAPS.is_dir():
         sys.exit(f"shared maps not found at {MAPS} (set RESISTGRID_MAPS)")
     rng = np.random.default_rng(20261213)
     t0 = time.perf_counter()
     parts = {"speed": part_speed, "precision": part_precision, "scenarios": part_scenarios,
-             "clearance": part_clearance, "normals": part_normals}
+             "clearance": part_clearance, "normals": part_normals, "worlds": part_worlds}
     for name in args.parts.split(","):
         parts[name.strip()](args, rng)
     print(f"\n(total {time.perf_counter() - t0:.0f} s, resistgrid {rg.__version__})")
