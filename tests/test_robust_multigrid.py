@@ -33,17 +33,18 @@ def agree(grid, **kw):
 
 
 def test_rooms_several_levels_match_superlu():
-    g = rg.gallery.rooms((27, 27, 27), room=4)
+    g = rg.gallery.rooms((40, 40, 40), room=5)
     m, _ = agree(g)
-    assert m.info["factorization"] == "multigrid"
-    assert m.levels >= 2  # the far rooms fall below a level's threshold
-    assert m.log10_u[np.isfinite(m.log_u)].min() < -20
-    assert len(m.info["multigrid_iterations"]) == m.levels
+    assert m.info["factorization"] in ("multigrid", "multigrid+superlu")
+    # the far rooms fall below a level's threshold: several multigrid levels
+    assert len(m.info["multigrid_iterations"]) >= 3
+    assert m.log10_u[np.isfinite(m.log_u)].min() < -40
+    assert m.levels == len(m.level_sizes) >= len(m.info["multigrid_iterations"])
 
 
 def test_auto_picks_multigrid_for_open_3d_and_superlu_for_a_maze():
     assert rg.solve_robust(rg.gallery.rooms((20, 20, 20), room=6)).info["factorization"] \
-        == "multigrid"
+        .startswith("multigrid")
     assert rg.solve_robust(rg.gallery.maze(10, ndim=3)).info["factorization"] == "superlu"
     # 2-D keeps its factorisations
     assert rg.solve_robust(rg.gallery.boxes((40, 40))).info["factorization"] \
@@ -71,13 +72,17 @@ def test_max_levels_hands_the_rest_to_superlu():
     g = rg.gallery.rooms((27, 27, 27), room=4)
     net = build_network(g)
     conn = goal_connected(net) & net.unknown
-    full, sizes, info = multigrid_levels(net, conn)
-    one, sizes1, info1 = multigrid_levels(net, conn, max_levels=1)
+    full, sizes, info = multigrid_levels(net, conn, superlu_rest=0)
+    one, sizes1, info1 = multigrid_levels(net, conn, max_levels=1, superlu_rest=0)
+    few, _, info2 = multigrid_levels(net, conn)  # SuperLU takes the last few cells
+    assert 0 < info2["superlu"] <= 8192 and len(info2["iterations"]) < len(sizes)
     assert info["superlu"] == 0 and len(sizes) >= 2
     assert len(info1["iterations"]) == 1 and info1["superlu"] == sizes1[-1] > 0
     fin = np.isfinite(full)
     np.testing.assert_array_equal(np.isfinite(one), fin)
     assert np.abs(full[fin] - one[fin]).max() <= LOG_TOL
+    np.testing.assert_array_equal(np.isfinite(few), fin)
+    assert np.abs(full[fin] - few[fin]).max() <= LOG_TOL
 
 
 def test_periodic_cspace_of_three_links():

@@ -7,8 +7,9 @@ held at their values rescaled to order one; a multigrid solve keeps about
 fifteen digits relative to its largest value, so a level accepts the cells
 above :data:`MG_THRESHOLD` of it.  Where progress stalls (a tree of long
 corridors, which falls a fixed factor per cell and would need a level every
-few dozen cells), the cells left are solved at once with SuperLU's factors
-and the extended-range substitutions.
+few dozen cells, :data:`MG_MAX_LEVELS`) or few cells are left
+(:data:`MG_SUPERLU_REST`), those cells are solved at once with SuperLU's
+factors and the extended-range substitutions.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from ..solvers.multigrid import solve_multigrid
 from ._extended import extended_lu_solve
 from ._levels import level_scheme
 
-__all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_THRESHOLD", "conducting_dilation",
+__all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_SUPERLU_REST", "MG_THRESHOLD", "conducting_dilation",
            "multigrid_levels", "u_network"]
 
 #: A multigrid level accepts the cells whose value exceeds this fraction of
@@ -38,6 +39,10 @@ MG_THRESHOLD = 1e-12
 MG_FLOOR = 1e-17
 #: Levels after which the cells left go to SuperLU's extended substitutions.
 MG_MAX_LEVELS = 24
+#: Cells left at which SuperLU finishes at once (its factors of so few cells
+#: cost less than the further levels would), on 2-D grids and on grids of
+#: more axes (whose factors fill in faster).
+MG_SUPERLU_REST = {2: 65536, 3: 8192}
 #: A level whose solve stops above this relative residual raises its own
 #: acceptance threshold to this many times its residual.
 _MARGIN = 1e3
@@ -74,7 +79,8 @@ def conducting_dilation(net: Network, mask: np.ndarray) -> np.ndarray:
 
 
 def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_THRESHOLD,
-                     workers: int = 1, max_levels: int = MG_MAX_LEVELS):
+                     workers: int = 1, max_levels: int = MG_MAX_LEVELS,
+                     superlu_rest: int | None = None):
     """``ln u`` at every cell of ``net`` by multigrid levels.
 
     Parameters
@@ -88,6 +94,10 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
         Threads of the multigrid solves.
     max_levels : int, keyword-only
         Multigrid levels after which the cells left are solved with SuperLU.
+    superlu_rest : int, optional, keyword-only
+        SuperLU solves the cells left once they are at most this many
+        (default :data:`MG_SUPERLU_REST` for the grid's dimension; 0: only
+        after ``max_levels``).
 
     Returns
     -------
@@ -118,8 +128,9 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     sizes: list[int] = []
     its: list[int] = []
     start = None
+    small = MG_SUPERLU_REST[min(max(net.ndim, 2), 3)] if superlu_rest is None else superlu_rest
     while R.any():
-        if len(its) >= max_levels:
+        if len(its) >= max_levels or (its and R.sum() <= small):
             break
         first = not sizes
         sub = u_network(net, ~R, v, share_cache=first and R.sum() == net.unknown.sum())
