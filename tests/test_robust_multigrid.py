@@ -153,3 +153,15 @@ def test_property_multigrid_levels_match_superlu(seed, n, room, bc):
 def test_bad_factorization_names_the_choices():
     with pytest.raises(rg.ParameterError, match="multigrid"):
         rg.solve_robust(rg.gallery.room(6), factorization="amg")
+
+
+def test_four_link_cspace():
+    """Four axes: the multigrid's graph levels, every axis periodic."""
+    from resistgrid.arm import PlanarArm
+
+    arm = PlanarArm([1.0, 0.8, 0.6, 0.4])
+    g = arm.cspace(obstacles=[(1.0, -0.7, 1.3, 0.3)], goal=(1.45, -0.25, 1.85, 0.1),
+                   resolution=8)
+    assert g.ndim == 4 and (g.labels == rg.GOAL).any()
+    m, _ = agree(g)
+    assert m.info["factorization"].startswith("multigrid")
