@@ -117,6 +117,18 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     reaches the level's cells no larger: the levels' errors add, they do not
     multiply.  The accepted cells are those with :math:`y > \\tau` (the
     threshold), :math:`\\ln u = \\ln y + \\ln s`.
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> from resistgrid.connectivity import goal_connected
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.rooms((40, 40, 40), room=5))
+    >>> log_u, sizes, info = multigrid_levels(net, goal_connected(net) & net.unknown)
+    >>> len(info["iterations"]) >= 3, info["superlu"] <= 8192    # levels, then SuperLU
+    (True, True)
+    >>> bool(log_u[net.unknown].min() / np.log(10) < -40)      # far below one level's reach
+    True
     """
     shape = net.shape
     goal = net.fixed & (net.labels == GOAL)
