@@ -329,6 +329,25 @@ def part_speed(args, rng):
                  f"{dt / len(p.cells) * 1e9:.0f}"])
     print("\n### Path-following speed (161x161 maze, farthest cell, robust field)\n")
     print(table(["follower", "substeps", "cells crossed", "time (ms)", "ns per cell"], rows))
+    rows = []
+    worlds = [("2-D boxes 512^2", rg.gallery.boxes((512, 512))),
+              ("2-D maze 321^2", rg.gallery.maze(160, seed=0)),
+              ("3-D rooms 96^3", rg.gallery.rooms((96,) * 3, room=16))]
+    for name, grid in worlds:
+        r = rg.solve_robust(grid)
+        conn = np.argwhere(goal_connected(r.network))
+        starts = conn[rng.choice(len(conn), 200, replace=False)]
+        _, t_first = timed(rg.streamline, r, tuple(starts[0]))  # builds the face data
+        paths, dt = timed(lambda r=r, starts=starts: [rg.streamline(r, tuple(s)) for s in starts])
+        cells = sum(len(p.cells) for p in paths)
+        rows.append([name, f"{t_first * 1e3:.0f}", f"{sum(p.reached for p in paths)}/200",
+                     cells, f"{dt * 1e3:.1f}", f"{dt / cells * 1e9:.0f}"])
+    print("\n### Streamlines from 200 sampled goal-connected starts (robust field)\n")
+    print("First call: the face data built once per field. ns per cell: the 200 calls' time "
+          "over the cells they cross, Python's per-call work included (about 0.1 ms a call, "
+          "which weighs on the short paths of the 3-D world).\n")
+    print(table(["world", "first call (ms)", "reached", "cells crossed", "200 calls (ms)",
+                 "ns per cell"], rows))
 
 
 # ---------------------------------------------------------------------------
