@@ -14,23 +14,19 @@ theta2)`` with slices at angles of ``theta3``
 
 from __future__ import annotations
 
-import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from .._atomic import atomic_write
 from .._validation import check_integer, check_integer_choice
 from ..arm import angles_to_index, index_to_angles, problem_c
 from ..control import map_update, simulate
 from ..grid import FREE, OBSTACLE
 from ..paths import goal_connected, streamline
-from ..plotting import offscreen, plot_arm_slices, plot_trajectory_slices
+from ..plotting import plot_arm_slices, plot_trajectory_slices
 from ..solvers import solve
 from ..superposition import blend
-from ._paper import CONTROL_K, _clearance, _Figures, _Progress, _run_summary, _tip_length
+from ._paper import CONTROL_K, _clearance, _Figures, _render, _run_summary, _tip_length
 from ._paper import build_demo as _build_two_link_demo
 
 __all__ = ["DEMO_LINKS", "LINKS_RESOLUTION", "MIN_LINKS_RESOLUTION", "build_demo_links"]
@@ -151,25 +147,11 @@ def build_demo_links(out, *, links: int = 3, resolution: int | None = None,
         return _build_two_link_demo(out, progress=progress, **opts)
     n = check_integer("resolution", LINKS_RESOLUTION if resolution is None else resolution,
                       minimum=MIN_LINKS_RESOLUTION)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    if progress is None:
-        progress = sys.stderr.isatty()
-    figs = _Figures(out, _Progress(_STAGES, progress))
-    t_start = time.perf_counter()
     problem = problem_c()
-    summary: dict = {"links": links, "problem": problem.name,
-                     "arm_lengths": list(problem.arm.lengths), "resolution": n,
-                     "figures": figs.names}
-    try:
-        with offscreen():
-            _draw(figs, problem, n, summary)
-    finally:
-        figs.bar.close()
-    summary["total_seconds"] = round(time.perf_counter() - t_start, 2)
-    with atomic_write(out / "summary.json", "w") as fh:
-        json.dump(summary, fh, indent=2)
-    return summary
+    summary = {"links": links, "problem": problem.name,
+               "arm_lengths": list(problem.arm.lengths), "resolution": n}
+    return _render(out, _STAGES, progress, summary,
+                   lambda figs, summary: _draw(figs, problem, n, summary))
 
 
 def _draw(figs: _Figures, p, n: int, summary: dict) -> None:

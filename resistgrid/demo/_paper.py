@@ -125,16 +125,25 @@ def build_demo(out, *, resolution: int = 128, progress: bool | None = None) -> d
         If ``resolution`` is not an integer >= 32 (before anything is written).
     """
     n = check_integer("resolution", resolution, minimum=MIN_RESOLUTION)
+    return _render(out, _STAGES, progress, {"resolution": n},
+                   lambda figs, summary: _draw(figs, n, summary))
+
+
+def _render(out, stages: int, progress, summary: dict, draw) -> dict:
+    """Run ``draw(figs, summary)`` offscreen into the folder ``out`` (made if
+    missing) under a progress bar of ``stages`` steps (on a terminal unless
+    ``progress`` says), then write ``summary`` -- with the figures' names and
+    the total time added -- to ``out/summary.json`` atomically."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
-    figs = _Figures(out, _Progress(_STAGES, progress))
+    figs = _Figures(out, _Progress(stages, progress))
+    summary["figures"] = figs.names
     t_start = time.perf_counter()
-    summary: dict = {"resolution": n, "figures": figs.names}
     try:
         with offscreen():
-            _draw(figs, n, summary)
+            draw(figs, summary)
     finally:
         figs.bar.close()
     summary["total_seconds"] = round(time.perf_counter() - t_start, 2)
