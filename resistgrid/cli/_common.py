@@ -16,6 +16,7 @@ from ..network import BCS, WALLS
 
 __all__ = [
     "add_bc_option",
+    "add_input_options",
     "add_map_options",
     "add_solver_options",
     "add_wall_option",
@@ -84,6 +85,14 @@ def place_cells(grid: Grid, cells, *, label: int, flag: str) -> Grid:
             raise GridError(f"{flag} {xy} lies inside an obstacle")
         labels[cell] = label
     return grid.replace(labels=labels)
+
+
+def add_input_options(p: argparse.ArgumentParser) -> None:
+    """``INPUT`` (a label array or map file) and repeatable ``--goal X,Y``."""
+    p.add_argument("input", metavar="INPUT", help="label array (.npy) or map file")
+    p.add_argument("--goal", action="append", default=[], metavar="X,Y",
+                   type=lambda s: parse_xy(s, name="--goal"),
+                   help="add a goal cell (column,row); repeatable")
 
 
 def add_bc_option(p: argparse.ArgumentParser) -> None:

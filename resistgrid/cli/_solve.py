@@ -8,7 +8,7 @@ from .._atomic import save_npy
 from ..grid import GOAL
 from ..io import load_map
 from ..solvers import solve
-from ._common import add_map_options, add_solver_options, parse_xy, place_cells
+from ._common import add_input_options, add_map_options, add_solver_options, place_cells
 
 __all__ = ["register"]
 
@@ -23,10 +23,7 @@ def register(sub) -> None:
             "potential as a float64 .npy array of the same shape, atomically."
         ),
     )
-    p.add_argument("input", metavar="INPUT", help="label array (.npy) or map file")
-    p.add_argument("--goal", action="append", default=[], metavar="X,Y",
-                   type=lambda s: parse_xy(s, name="--goal"),
-                   help="add a goal cell (column,row); repeatable")
+    add_input_options(p)
     add_solver_options(p)
     add_map_options(p)
     p.add_argument("--out", required=True, metavar="PHI.npy", help="where to write the potential")

@@ -7,9 +7,9 @@ import argparse
 from ..io import load_map
 from ._common import (
     add_bc_option,
+    add_input_options,
     add_wall_option,
     finite_positive_float,
-    parse_xy,
     positive_int,
     print_json,
 )
@@ -17,16 +17,6 @@ from ._common import (
 __all__ = ["register"]
 
 _RELAXATIONS = ("jacobi", "gauss-seidel", "sor")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        x = 0.0
-    if not x > 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}")
-    return x
 
 
 def _tran_times(text: str) -> tuple[float, float]:
@@ -37,10 +27,7 @@ def _tran_times(text: str) -> tuple[float, float]:
 
 
 def _grid_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("input", metavar="INPUT", help="label array (.npy) or map file")
-    p.add_argument("--goal", action="append", default=[], metavar="X,Y",
-                   type=lambda s: parse_xy(s, name="--goal"),
-                   help="add a goal cell (column,row); repeatable")
+    add_input_options(p)
     add_bc_option(p)
     add_wall_option(p)
     p.add_argument("--high", type=float, default=1.0, help="high rail voltage (default: 1)")
@@ -89,31 +76,31 @@ def register(sub) -> None:
                    help="stop the relaxation after K sweeps (default: relax to convergence)")
     c.add_argument("--relaxation", choices=_RELAXATIONS, default="gauss-seidel",
                    help="the digital relaxation compared (default: gauss-seidel)")
-    c.add_argument("--tol", type=_positive_float, default=None,
+    c.add_argument("--tol", type=finite_positive_float, default=None,
                    help="relative residual at which the relaxation stops (default: 1e-16, "
                         "or the method's float64 fixed point, without --iterations)")
     c.add_argument("--reference", choices=("direct", "exact"), default="direct",
                    help="score directions against the float64 direct solve or the exact "
                         "currents from log u (default: direct)")
-    c.add_argument("--margin", type=_positive_float, default=None, metavar="M",
+    c.add_argument("--margin", type=finite_positive_float, default=None, metavar="M",
                    help="a cell is resolved where its reference current exceeds the noise "
                         "floor M times (default: 100)")
     c.add_argument("--adc-bits", type=positive_int, default=None, metavar="B",
                    help="read the circuit through a B-bit ADC over the rails; its noise floor "
                         "decides the resolved cells")
-    c.add_argument("--noise", type=_positive_float, default=None, metavar="V",
+    c.add_argument("--noise", type=finite_positive_float, default=None, metavar="V",
                    help="additive read-out noise, V rms")
-    c.add_argument("--resistance", type=_positive_float, default=None, metavar="OHM",
+    c.add_argument("--resistance", type=finite_positive_float, default=None, metavar="OHM",
                    help="resistor value for their thermal noise sqrt(4kTRB) (with --bandwidth)")
-    c.add_argument("--bandwidth", type=_positive_float, default=None, metavar="HZ",
+    c.add_argument("--bandwidth", type=finite_positive_float, default=None, metavar="HZ",
                    help="read-out bandwidth for the thermal noise")
-    c.add_argument("--temperature", type=_positive_float, default=300.0, metavar="K",
+    c.add_argument("--temperature", type=finite_positive_float, default=300.0, metavar="K",
                    help="temperature for the thermal noise (default: 300)")
     c.add_argument("--seed", type=int, default=0, help="seed of the read-out noise (default: 0)")
     c.add_argument("--depth", action="store_true",
                    help="also print the rows by decades of u")
     c.add_argument("--ngspice", metavar="PATH", help="the ngspice executable (default: on PATH)")
-    c.add_argument("--timeout", type=_positive_float, default=600.0, metavar="S",
+    c.add_argument("--timeout", type=finite_positive_float, default=600.0, metavar="S",
                    help="seconds ngspice may run (default: 600)")
     c.add_argument("--netlist", metavar="GRID.cir", help="keep the netlist here")
     c.add_argument("--plot", metavar="PNG", help="draw the angle-error map and histogram here "
@@ -128,9 +115,9 @@ def register(sub) -> None:
         "when it is not.")
     t.add_argument("--tran", action="store_true", help="compare transients, not the settled "
                    "potential")
-    t.add_argument("--capacitance", type=_positive_float, default=1e-13, metavar="F",
+    t.add_argument("--capacitance", type=finite_positive_float, default=1e-13, metavar="F",
                    help="capacitance of every node to ground (default: 1e-13)")
-    t.add_argument("--t-end", type=_positive_float, default=None, metavar="S",
+    t.add_argument("--t-end", type=finite_positive_float, default=None, metavar="S",
                    help="end of the transient (default: 5 slowest time constants)")
     c.set_defaults(func=run_check)
 

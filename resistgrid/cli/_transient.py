@@ -11,11 +11,11 @@ from ..grid import GOAL
 from ..io import load_map
 from ._common import (
     add_bc_option,
+    add_input_options,
     add_map_options,
     add_wall_option,
     finite_positive_float,
     format_xy,
-    parse_xy,
     place_cells,
     positive_int,
     print_json,
@@ -36,10 +36,7 @@ def register(sub) -> None:
             "every cell that read-out resolves points the settled way."
         ),
     )
-    p.add_argument("input", metavar="INPUT", help="label array (.npy) or map file")
-    p.add_argument("--goal", action="append", default=[], metavar="X,Y",
-                   type=lambda s: parse_xy(s, name="--goal"),
-                   help="add a goal cell (column,row); repeatable")
+    add_input_options(p)
     add_bc_option(p)
     add_wall_option(p)
     add_map_options(p)
