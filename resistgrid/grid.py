@@ -20,6 +20,14 @@ SOURCE = 3
 LABEL_NAMES = {FREE: "free", OBSTACLE: "obstacle", GOAL: "goal", SOURCE: "source"}
 
 
+def check_grid(name: str, value) -> Grid:
+    """``value``, or a :class:`~resistgrid.exceptions.ParameterError` naming
+    ``name`` where it is not a :class:`Grid`."""
+    if not isinstance(value, Grid):
+        raise ParameterError(f"{name} must be a resistgrid Grid; got {type(value).__name__}")
+    return value
+
+
 def _as_labels(labels) -> np.ndarray:
     arr = np.asarray(labels)
     if arr.ndim == 0:

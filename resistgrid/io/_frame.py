@@ -13,15 +13,14 @@ import numpy as np
 import numpy.typing as npt
 
 from ..exceptions import GridError, ParameterError
-from ..grid import Grid
+from ..grid import Grid, check_grid
 
 __all__ = ["cell_to_world", "world_to_cell"]
 
 
 def _frame(grid: Grid) -> tuple[float, float, float, float, int]:
     """Resolution, origin ``x``, ``y``, yaw and the number of rows of a 2-D map."""
-    if not isinstance(grid, Grid):
-        raise ParameterError(f"grid must be a resistgrid Grid; got {type(grid).__name__}")
+    check_grid("grid", grid)
     if grid.ndim != 2:
         raise GridError(f"world coordinates are defined for 2-D maps; got a {grid.ndim}-D grid")
     if grid.resolution is None:

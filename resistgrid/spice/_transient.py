@@ -19,7 +19,7 @@ from .._validation import check_choice, check_positive
 from ..dynamics import METHODS, jacobi_time_steps, transient
 from ..dynamics._system import check_capacitance
 from ..exceptions import ParameterError, SimulatorError
-from ..grid import Grid
+from ..grid import Grid, check_grid
 from ..network import BCS, WALLS, Network, build_network
 from ._ngspice import NgSpice, SpiceTransient
 from ._writer import write_netlist
@@ -207,8 +207,7 @@ class TransientComparison:
 
 
 def _check(grid, bc, wall, method, tstop, tstep, tolerance, reltol):
-    if not isinstance(grid, Grid):
-        raise ParameterError(f"grid must be a resistgrid Grid; got {type(grid).__name__}")
+    check_grid("grid", grid)
     check_choice("bc", bc, BCS)
     check_choice("wall", wall, WALLS)
     check_choice("method", method, METHODS)

@@ -36,7 +36,7 @@ import numpy as np
 
 from .._validation import check_choice, check_integer, check_nonnegative, check_positive
 from ..exceptions import ConvergenceWarning, ParameterError
-from ..grid import Grid
+from ..grid import Grid, check_grid
 from ..network import BCS, WALLS, Network, build_network
 from ..nonideal import Readout, current_vectors, exact_current_vectors, float64_floor
 from ..nonideal._descent import angle_between, steepest_direction
@@ -296,8 +296,7 @@ def _floor(floor, readout, net) -> tuple[float, str]:
 
 
 def _check_options(grid, bc, wall, method, reference, iterations, readout, margin):
-    if not isinstance(grid, Grid):
-        raise ParameterError(f"grid must be a resistgrid Grid; got {type(grid).__name__}")
+    check_grid("grid", grid)
     check_choice("bc", bc, BCS)
     check_choice("wall", wall, WALLS)
     check_choice("method", method, RELAXATIONS)
