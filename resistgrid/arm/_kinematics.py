@@ -18,7 +18,6 @@ import numpy.typing as npt
 
 from .._validation import check_choice, check_positive
 from ..exceptions import ParameterError
-from ..grid import Grid
 from ._angles import wrap_angle
 from ._chain import check_base
 from ._planar import PlanarArm
@@ -62,6 +61,9 @@ class TwoLinkArm(PlanarArm):
     >>> arm = TwoLinkArm()
     >>> np.round(arm.tip([np.pi / 2, -np.pi / 2]), 12).tolist()
     [1.0, 1.0]
+    >>> g = arm.cspace([(0.8, -0.4, 1.3, 0.3)], (0.8, 0.5, 1.2, 0.8), resolution=32)
+    >>> g.shape, g.periodic, g.counts()["goal"] > 0       # the 2-torus of (theta1, theta2)
+    ((32, 32), (True, True), True)
     """
 
     l1: float = 1.0
@@ -113,65 +115,3 @@ class TwoLinkArm(PlanarArm):
             t2 = -t2
         t1 = np.arctan2(y, x) - np.arctan2(self.l2 * np.sin(t2), self.l1 + self.l2 * np.cos(t2))
         return wrap_angle(np.array([t1, t2]))
-
-    # -- configuration space --------------------------------------------------
-    def cspace(
-        self,
-        obstacles=(),
-        goal=None,
-        *,
-        resolution: int | Sequence[int] = 128,
-        singular_sources: bool = False,
-        margin: float = 0.0,
-    ) -> Grid:
-        """The configuration-space grid of a workspace of rectangles.
-
-        Parameters
-        ----------
-        obstacles : sequence of (xmin, ymin, xmax, ymax)
-            Closed workspace rectangles (m).
-        goal : rectangle or sequence of rectangles
-            Free configurations whose tip lies in one of them are goals.
-        resolution : int or (int, int), keyword-only
-            Cells per joint axis over ``[-pi, pi)``.
-        singular_sources : bool, keyword-only
-            Label the cells on the Jacobian singularities ``theta2 = 0`` and
-            ``theta2 = -pi`` (``sin theta2 = 0``) ``SOURCE`` (the paper's
-            "virtual obstacle"): held at the high rail under every boundary
-            condition, so a Neumann solve on the torus has a rail to flow
-            from, and paths keep the elbow on one side.
-        margin : float, keyword-only
-            Safety margin (m): a cell is an obstacle when a link comes within
-            ``margin`` of a rectangle (exact distance).
-
-        Returns
-        -------
-        Grid
-            Periodic on both axes, spacing ``2 pi / N`` (radians), origin
-            ``(-pi, -pi)``.
-
-        Raises
-        ------
-        ParameterError
-            On malformed rectangles, resolution or margin.
-        GridError
-            When no goal cell is free.
-
-        Notes
-        -----
-        Each cell is classified at its centre configuration
-        :math:`\\theta_i = -\\pi + (i + \\tfrac12) 2\\pi/N`.  A cell is an
-        obstacle iff a link segment at that configuration meets a closed
-        rectangle (or comes within ``margin``).  A singular cell that is an
-        obstacle stays an obstacle; a goal cell stays a goal.
-
-        Examples
-        --------
-        >>> from resistgrid.arm import TwoLinkArm
-        >>> g = TwoLinkArm().cspace([(0.8, -0.4, 1.3, 0.3)], (0.8, 0.5, 1.2, 0.8),
-        ...                         resolution=32)
-        >>> g.shape, g.periodic, g.counts()["goal"] > 0
-        ((32, 32), (True, True), True)
-        """
-        return super().cspace(obstacles, goal, resolution=resolution,
-                              singular_sources=singular_sources, margin=margin)
