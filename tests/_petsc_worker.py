@@ -16,37 +16,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from _problems import conductances as _conductances
+from _problems import island as _island
+from _problems import labels as _labels
 
 import resistgrid as rg
 
 #: Relative residual of every petsc solve here (as tests/test_solver_agreement.py).
 TOL = 1e-12
-
-
-def _labels(shape, seed, *, fraction=0.15, source=False):
-    rng = np.random.default_rng(seed)
-    lab = np.where(rng.random(shape) < fraction, rg.OBSTACLE, rg.FREE).astype(np.int8)
-    flat = lab.reshape(-1)
-    cells = rng.choice(flat.size, size=2, replace=False)
-    flat[cells[0]] = rg.GOAL
-    if source:
-        flat[cells[1]] = rg.SOURCE
-    return lab
-
-
-def _conductances(shape, periodic, seed):
-    rng = np.random.default_rng(seed)
-    return [rng.lognormal(0.0, 0.5, size=shape[:a] + (n if periodic[a] else n - 1,)
-                          + shape[a + 1:]) for a, n in enumerate(shape)]
-
-
-def _island():
-    lab = np.zeros((10, 11), dtype=np.int8)
-    lab[2:7, 2:7] = rg.OBSTACLE
-    lab[3:6, 3:6] = rg.FREE  # sealed pocket: floats under Neumann
-    lab[8, 9] = rg.GOAL
-    lab[0, 0] = rg.SOURCE
-    return lab
 
 
 def _grid(shape, seed, *, periodic=False, conductance=False, source=False):
