@@ -26,6 +26,9 @@ def _blocks():
 def test_example_runs(page, code, tmp_path, monkeypatch, maps_dir):
     if "ngspice" in code and shutil.which("ngspice") is None:
         pytest.skip("ngspice is not installed")
+    if "petsc" in code:  # the optional extra, which .ci/run installs
+        pytest.importorskip("petsc4py.PETSc",
+                            reason="petsc4py is not installed (the optional [petsc] extra)")
     # paths in the examples are relative to the repository root; outputs go to tmp_path
     code = code.replace("../shared/maps", str(maps_dir))
     monkeypatch.chdir(tmp_path)
