@@ -20,6 +20,11 @@ _TMP_FLAGS = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) |
 _TMP_TRIES = 100
 
 
+def _create(path, flags) -> int:
+    """``open``'s opener: create the temporary file here and now (never through a link)."""
+    return os.open(path, _TMP_FLAGS, 0o600)
+
+
 @contextlib.contextmanager
 def atomic_write(
     path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None
@@ -47,19 +52,19 @@ def atomic_write(
     binary = "b" in mode
     tmp = None
     try:
+        text = {} if binary else {"encoding": encoding, "newline": newline}
         for _ in range(_TMP_TRIES):
             tmp = parent / f".{path.name}.{secrets.token_hex(6)}.tmp"
             try:
-                fd = os.open(tmp, _TMP_FLAGS, 0o600)
+                # one call creates the file and the object that owns its descriptor:
+                # a Ctrl-C can no longer land between os.open and os.fdopen, where
+                # the bare descriptor was never closed (the ``with`` below closes it)
+                fh = open(tmp, mode, opener=_create, **text)  # noqa: SIM115
                 break
             except FileExistsError:  # another file's name: not ours to remove
                 tmp = None
         else:
             raise FileExistsError(f"no free temporary file name beside {path}")
-        if binary:
-            fh = os.fdopen(fd, mode)
-        else:
-            fh = os.fdopen(fd, mode, encoding=encoding, newline=newline)
         with fh:
             yield fh
             fh.flush()
@@ -73,7 +78,20 @@ def atomic_write(
         raise
 
 
+class _WriteOnly:
+    """A file's ``write`` and nothing else.  numpy writes an array to a real
+    file with ``ndarray.tofile``, which turns a signal arriving as it starts
+    (a Ctrl-C) into ``TypeError: expected str, bytes or os.PathLike object``;
+    to any other writer it hands the data in chunks, so a Ctrl-C stays a
+    KeyboardInterrupt."""
+
+    __slots__ = ("write",)
+
+    def __init__(self, fh):
+        self.write = fh.write
+
+
 def save_npy(path, array) -> None:
     """Save ``array`` as ``.npy`` atomically (no pickles)."""
     with atomic_write(path, "wb") as fh:
-        np.save(fh, np.asarray(array), allow_pickle=False)
+        np.save(_WriteOnly(fh), np.asarray(array), allow_pickle=False)

@@ -31,6 +31,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -159,6 +160,45 @@ def test_ctrl_c_at_any_moment_leaves_no_temporary_file(tmp_path):
     assert int(out) > 20, err
     assert [p.name for p in tmp_path.iterdir()] in ([], ["x.bin"])
     assert not target.exists() or target.read_bytes() == b"whole"
+
+
+@pytest.mark.skipif(not hasattr(signal, "setitimer"), reason="needs POSIX interval timers")
+def test_ctrl_c_anywhere_in_save_npy_stays_an_interrupt(tmp_path):
+    """A timer signal that raises KeyboardInterrupt, swept from 1 to 600 us into
+    ``save_npy`` (which covers its whole run here): every write either finishes or
+    stops with KeyboardInterrupt, never another error, and leaves no temporary
+    file.  numpy's ``ndarray.tofile`` turned a signal arriving as it started into a
+    TypeError (about 1 in 150 writes before save_npy stopped handing it the file)."""
+    arr = np.random.default_rng(3).random(200_000)
+    target = tmp_path / "a.npy"
+
+    def handler(signum, frame):
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGALRM, handler)
+    outcomes = {"finished": 0, "interrupted": 0}
+    try:
+        with warnings.catch_warnings():
+            # a signal landing between open()'s return and the assignment drops the
+            # new file object; the collector closes it (with a ResourceWarning) and
+            # atomic_write removes the file -- what is asserted below
+            warnings.simplefilter("ignore", ResourceWarning)
+            for i in range(1800):
+                try:
+                    signal.setitimer(signal.ITIMER_REAL, 1e-6 * (i % 600 + 1))
+                    save_npy(target, arr)
+                    outcomes["finished"] += 1
+                except KeyboardInterrupt:
+                    outcomes["interrupted"] += 1
+                finally:
+                    signal.setitimer(signal.ITIMER_REAL, 0)
+    finally:
+        signal.signal(signal.SIGALRM, old)
+    assert outcomes["interrupted"] > 100, outcomes  # the sweep did land inside the writes
+    assert [p.name for p in tmp_path.iterdir()] in ([], ["a.npy"])
+    if target.exists():
+        np.testing.assert_array_equal(np.load(target), arr)
 
 
 def test_a_write_into_a_missing_folder_fails_cleanly(tmp_path):
