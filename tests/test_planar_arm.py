@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from fractions import Fraction
@@ -462,3 +463,42 @@ def test_simulate_checks_the_cspace_against_the_arm(field3):
         simulate(ARM, field3, (0.0, 0.0))
     with pytest.raises(rg.GridError, match="periodic"):
         simulate(TwoLinkArm(), field3, (0.0, 1.0))
+
+
+def test_a_three_link_contact_is_drawn_in_a_plane_of_the_gradient(field3, tmp_path):
+    from resistgrid.paths import sample_gradient
+    from resistgrid.plotting import contact_plane, offscreen, plot_contact, save_figure
+
+    post = [(0.0, 1.6, 0.3, 1.9)]
+    run = simulate(ARM, field3, (-2.5, 0.5, 0.3), obstacles=BOX, unexpected=post)
+    ev = run.contacts[0]
+    grad = sample_gradient(field3, rg.arm.angles_to_index(ev.q, 24))
+    basis = contact_plane(grad, ev.v_command, ev.torque)
+    np.testing.assert_allclose(basis @ basis.T, np.eye(2), atol=1e-12)
+    np.testing.assert_allclose(basis[1], grad / np.linalg.norm(grad))
+    # the streamline command lies in the plane whole; the others as their share
+    for vec in (ev.v_command, ev.torque, ev.v_equipotential):
+        share = np.linalg.norm(basis @ vec) / np.linalg.norm(vec)
+        assert 0.0 <= share <= 1.0 + 1e-12
+    c = ev.v_command / np.linalg.norm(ev.v_command)
+    assert np.linalg.norm(basis @ c) == pytest.approx(1.0, abs=1e-12)
+    assert basis[0] @ ev.v_command >= 0  # the first axis points along the command's slide
+    torque_share = np.linalg.norm(basis @ ev.torque) / np.linalg.norm(ev.torque)
+    # with nothing off the gradient, a unit axis gives the plane
+    t = contact_plane(grad, grad, 2 * grad)[0]
+    assert t @ grad == pytest.approx(0.0, abs=1e-12) and np.linalg.norm(t) == pytest.approx(1)
+    with offscreen():
+        ax = plot_contact(ev, grad, arm=ARM, obstacle=post[0])
+        assert "3 joints" in ax[1].get_title()
+        assert "equipotential" in ax[1].get_xlabel()
+        labels = ax[1].get_legend_handles_labels()[1]
+        assert any(lab.endswith(", 100 % in the plane") for lab in labels
+                   if lab.startswith(r"$v_\psi$"))
+        assert any(lab.endswith(f", {100 * torque_share:.0f} % in the plane") for lab in labels
+                   if lab.startswith("$f$"))
+        save_figure(ax[0], tmp_path / "contact3.png")
+        cut = {k: getattr(ev, k)[:2] for k in ("q", "torque", "v_command", "v_equipotential",
+                                               "v_follow")}
+        two = plot_contact(dataclasses.replace(ev, **cut), grad[:2])  # two joints: theta axes
+        assert two[1].get_xlabel().startswith(r"$\dot\theta_1$")
+    assert (tmp_path / "contact3.png").stat().st_size > 10_000

@@ -10,6 +10,7 @@ objects' ``.plot()`` methods delegate here.
 
 from ._arm import (
     arm_axes,
+    contact_plane,
     draw_arm,
     draw_cspace,
     draw_workspace,
@@ -40,6 +41,7 @@ from ._transient import plot_settling, plot_transient
 
 __all__ = [
     "arm_axes",
+    "contact_plane",
     "draw_arm",
     "draw_cspace",
     "draw_cspace_projection",

@@ -16,6 +16,7 @@ from ..grid import FREE, GOAL, OBSTACLE, SOURCE
 
 __all__ = [
     "arm_axes",
+    "contact_plane",
     "draw_arm",
     "draw_cspace",
     "draw_workspace",
@@ -349,6 +350,15 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
     equipotential (the line orthogonal to ``grad``), as the control law
     recorded them on the event (``v_command``, ``torque``,
     ``v_equipotential``, and the command taken, ``v_follow``).
+
+    A two-joint event is drawn on the axes :math:`(\\dot\theta_1,
+    \\dot\theta_2)`.  With more joints the equipotential is a hyperplane, so
+    the right panel is a plane through ``grad`` (:func:`contact_plane`): its
+    axes are the unit gradient and the part of ``v_psi`` orthogonal to it
+    (of the sensed torque where ``v_psi`` is along the gradient, as the
+    descent command is), the equipotential's direction within that plane.
+    Each vector is drawn as its projection, the fraction of it that lies
+    in the plane given in the legend.
     """
     from ._core import new_figure
 
@@ -373,9 +383,8 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
                                                                   lw=2))
                 ax_w.plot([], [], color=col, lw=2, label=lab)
         ax_w.plot(*p, "o", color="k", ms=5, label="contact point")
-        bx, by = arm.base
-        lo = np.minimum.reduce([np.array([bx, by]), arm.elbow(event.q), arm.tip(event.q), p])
-        hi = np.maximum.reduce([np.array([bx, by]), arm.elbow(event.q), arm.tip(event.q), p])
+        pts = np.vstack([np.asarray(arm.links(np.asarray(event.q, dtype=float))), p[None]])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
         c = 0.5 * (lo + hi)
         half = 0.6 * max(hi - lo) + 0.3
         ax_w.set_xlim(c[0] - half, c[0] + half)
@@ -397,29 +406,64 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
         n = np.linalg.norm(v)
         return v / n if n > 0 else v
 
-    eq = np.array([-gn[1], gn[0]])
+    vectors = ((vpsi, "#1f77b4", r"$v_\psi$ (streamline command)", "-"),
+               (tau, "#d62728", r"$f$ (sensed joint torques)", "-"),
+               (vphi, "#2ca02c", r"$v_\phi = v_\psi \times (f \times v_\psi)$", "-"),
+               (cmd, "#9467bd", "command taken (sliding part kept)", ":"))
+    if gn.size == 2:
+        basis = None
+        eq = np.array([-gn[1], gn[0]])
+        xlabel, ylabel = r"$\dot\theta_1$ direction (normalised)", \
+            r"$\dot\theta_2$ direction (normalised)"
+        title_j = "joint space at the contact"
+    else:
+        basis = contact_plane(gn, vpsi, tau)
+        eq = np.array([1.0, 0.0])
+        xlabel = "along the equipotential, in the plane (normalised)"
+        ylabel = r"along $\nabla\phi$ (normalised)"
+        title_j = f"joint space at the contact ({gn.size} joints, one plane)"
     ax_j.plot([-1.3 * eq[0], 1.3 * eq[0]], [-1.3 * eq[1], 1.3 * eq[1]], "--", color="0.5",
               label="equipotential (tangent)")
-    for vec, col, lab, ls in ((unit(vpsi), "#1f77b4", r"$v_\psi$ (streamline command)", "-"),
-                              (unit(tau), "#d62728", r"$f$ (sensed joint torques)", "-"),
-                              (unit(vphi), "#2ca02c", r"$v_\phi = v_\psi \times (f \times v_\psi)$",
-                               "-"),
-                              (unit(cmd), "#9467bd", "command taken (sliding part kept)", ":")):
-        ax_j.annotate("", vec, (0, 0), arrowprops=dict(arrowstyle="->", color=col, lw=2.2,
-                                                       ls=ls))
+    for vec, col, lab, ls in vectors:
+        u = unit(vec)
+        if basis is not None:
+            u = basis @ u
+            lab = f"{lab}, {100 * float(np.linalg.norm(u)):.0f} % in the plane"
+        ax_j.annotate("", u, (0, 0), arrowprops=dict(arrowstyle="->", color=col, lw=2.2,
+                                                     ls=ls))
         ax_j.plot([], [], color=col, lw=2.2, ls=ls, label=lab)
     ax_j.plot(0, 0, "ko", ms=5)
     ax_j.set_xlim(-1.5, 1.5)
     ax_j.set_ylim(-1.5, 1.5)
     ax_j.set_aspect("equal")
-    ax_j.set_xlabel(r"$\dot\theta_1$ direction (normalised)")
-    ax_j.set_ylabel(r"$\dot\theta_2$ direction (normalised)")
-    ax_j.set_title("joint space at the contact")
+    ax_j.set_xlabel(xlabel)
+    ax_j.set_ylabel(ylabel)
+    ax_j.set_title(title_j)
     ax_j.legend(loc="lower left", fontsize=8)
     ax_j.grid(True, alpha=0.25)
     if title:
         ax_w.figure.suptitle(title, fontsize=13)
     return np.asarray([ax_w, ax_j], dtype=object)
+
+
+def contact_plane(grad, v_command, torque) -> np.ndarray:
+    """Rows: an orthonormal basis ``(t, n)`` of the joint-space plane drawn by
+    :func:`plot_contact` for three or more joints.
+
+    ``n`` is the unit gradient; ``t`` the part of ``v_command`` orthogonal to
+    it, normalised (the equipotential's direction in the plane), or of
+    ``torque`` where the command is parallel to the gradient, or a unit axis
+    where both are.
+    """
+    g = np.asarray(grad, dtype=float)
+    n = g / max(np.linalg.norm(g), 1e-300)
+    for v in (v_command, torque, *np.eye(n.size)):
+        v = np.asarray(v, dtype=float)
+        t = v - (v @ n) * n
+        norm = np.linalg.norm(t)
+        if norm > 1e-9 * max(np.linalg.norm(v), 1e-300):
+            return np.vstack([t / norm, n])
+    raise AssertionError("unreachable: some unit axis is not parallel to grad")
 
 
 def plot_map_update(update, axes=None, *, arm=None, obstacles=(), unexpected=(), goals=(),
