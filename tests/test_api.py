@@ -4,6 +4,8 @@ import importlib.metadata
 import subprocess
 import sys
 
+import pytest
+
 import resistgrid as rg
 
 
@@ -30,6 +32,17 @@ def test_import_is_light():
             "print(any(m in sys.modules for m in ('matplotlib', 'networkx', 'dask', 'PIL')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_lazy_name_is_resolved_once_and_is_the_submodules_own():
+    code = ("import resistgrid as rg, resistgrid.paths as p; before = 'streamline' in vars(rg); "
+            "f = rg.streamline; print(before, 'streamline' in vars(rg), f is p.streamline, "
+            "rg.arm is __import__('resistgrid.arm').arm)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True", "True", "True"]
+    with pytest.raises(AttributeError, match="no_such_name"):
+        getattr(rg, "no_such_name")  # noqa: B009 (the name is the point)
+    assert "no_such_name" not in vars(rg)
 
 
 def test_exceptions_subclass_builtins():
