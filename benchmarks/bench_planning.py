@@ -374,9 +374,15 @@ def world_row(name, grid, *, sample, rng):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", rg.FlatFieldWarning)
-        rg.solve(grid, method="multigrid")  # the kernels loaded, outside the timing
-        f, t_plain = timed(rg.solve, grid, method="multigrid")
-        r, t_r = timed(rg.solve_robust, grid)
+        rg.solve(grid)  # the kernels loaded, outside the timing
+        t_plain = t_loose = t_r = np.inf
+        for _ in range(2):  # interleaved, the best of two each: a busy moment hits all
+            f, t = timed(rg.solve, grid)
+            t_plain = min(t_plain, t)
+            _, t = timed(rg.solve, grid, method="multigrid")  # tol 1e-10, no floor
+            t_loose = min(t_loose, t)
+            r, t = timed(rg.solve_robust, grid)
+            t_r = min(t_r, t)
     conn = np.argwhere(goal_connected(r.network))
     pick = conn[rng.choice(len(conn), min(sample, len(conn)), replace=False)]
     v_plain = float(valid_cells(f, pick, robust=False).mean())
@@ -386,8 +392,11 @@ def world_row(name, grid, *, sample, rng):
     paths, t_sl = timed(lambda: [rg.streamline(r, tuple(s)) for s in starts])
     fin = np.isfinite(r.log_u) & (r.grid.labels == rg.FREE)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
-    return [name, len(conn), f"{t_plain:.2f}", f"{v_plain:.3f}",
+    return [name, len(conn), f"{t_plain:.2f} ({f.method}, {f.info.get('iterations', '-')})",
+            f"{v_plain:.3f}",
+            f"{t_loose:.2f}",
             f"{t_r:.2f} ({r.info['factorization']}, {r.levels})", f"{t_r / t_plain:.1f}",
+            f"{t_r / t_loose:.1f}",
             f"{v_rob:.3f}", f"{r.log10_u[fin].min():.0f}",
             f"{sum(p.reached for p in paths)}/{len(paths)}", f"{t_sl:.2f}", f"{rss:.1f}"]
 
@@ -399,15 +408,18 @@ def part_worlds(args, rng):
         rows.append(world_row(name, make(), sample=min(args.sample, 400), rng=rng))
         print("  ", rows[-1], file=sys.stderr, flush=True)
     print("\n### Beyond 2-D: the plain multigrid solve against the robust potential\n")
-    print("plain: `rg.solve(method='multigrid')` of the Dirichlet potential; robust: "
+    print("plain: `rg.solve` of the Dirichlet potential, its defaults (its method and "
+          "iterations; the multigrid drives the residual to 1e-14 there); 'plain at "
+          "1e-10': `method='multigrid'`, its tolerance 1e-10 and no further; robust: "
           "`rg.solve_robust` (its route and levels: multigrid levels, SuperLU's extended "
           "substitutions for the trees of corridors); valid: the share of sampled "
           "goal-connected starts with a descent whose streamline reaches the goal; reach: "
           "40 streamlines of the robust field and their time; peak memory of the process "
-          "so far (GiB).\n")
-    print(table(["world", "connected cells", "plain (s)", "plain valid", "robust (s)",
-                 "robust/plain", "robust valid", "min log10 u", "reach", "40 streamlines (s)",
-                 "peak GiB"], rows))
+          "so far (GiB). The three solves are timed twice, interleaved, and the better of "
+          "each kept.\n")
+    print(table(["world", "connected cells", "plain (s)", "plain valid", "plain at 1e-10 (s)",
+                 "robust (s)", "robust/plain", "robust / plain at 1e-10", "robust valid",
+                 "min log10 u", "reach", "40 streamlines (s)", "peak GiB"], rows))
 
 
 def main(argv=None):
