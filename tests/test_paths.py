@@ -121,6 +121,19 @@ def test_periodic_axis_wraps_the_short_way_round():
     assert q.cells.ravel().tolist() == [10, 11, 0] and q.length == 2.0
 
 
+def test_a_start_array_outside_a_periodic_axis_is_wrapped_but_left_as_given():
+    lab = np.zeros(12, dtype=np.int8)
+    lab[0] = rg.GOAL
+    lab[6] = rg.SOURCE
+    f = rg.solve(rg.Grid(lab, periodic=True), method="direct")
+    start = np.array([22.2])  # cell 22 = 10 (mod 12)
+    p = rg.streamline(f, start)
+    assert p.status == "reached" and p.start == (10,) and p.points[0, 0] == pytest.approx(10.2)
+    assert start.tolist() == [22.2]  # the caller's array, unchanged
+    q = rg.current_path(f, start)
+    assert q.cells.ravel().tolist() == [10, 11, 0] and start.tolist() == [22.2]
+
+
 def test_streamline_and_current_path_in_3d():
     lab = np.zeros((7, 8, 9), dtype=np.int8)
     lab[3, 2:6, 2:7] = rg.OBSTACLE

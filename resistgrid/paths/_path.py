@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -99,24 +100,30 @@ class Path:
 def start_point(start, grid) -> tuple[np.ndarray, tuple[int, ...]]:
     """A start as a continuous point and its cell (periodic axes wrapped into
     the grid); ParameterError for a malformed start, GridError for one
-    outside the grid or inside an obstacle."""
+    outside the grid or inside an obstacle.  The point is a new array: a
+    start given as an array is never changed by the wrap."""
     try:
-        x = np.asarray(start, dtype=np.float64).reshape(-1)
+        x = np.array(start, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
         raise ParameterError(f"start must be a cell or point of {grid.ndim} coordinates; "
                              f"got {start!r}") from None
-    if x.size != grid.ndim or not np.isfinite(x).all():
+    shape = grid.shape
+    vals = x.tolist()
+    if len(vals) != len(shape) or not all(math.isfinite(v) for v in vals):
         raise ParameterError(f"start must have {grid.ndim} finite coordinates for a grid of "
-                             f"shape {grid.shape}; got {start!r}")
-    cell = np.floor(x + 0.5).astype(np.int64)
-    for a, n in enumerate(grid.shape):
-        if grid.periodic[a]:
-            shift = cell[a] // n
-            cell[a] -= shift * n
-            x[a] -= shift * n
-        elif not 0 <= cell[a] < n:
-            raise GridError(f"start {tuple(start)} lies outside the grid of shape {grid.shape}")
-    cell_t = tuple(int(v) for v in cell)
+                             f"shape {shape}; got {start!r}")
+    cell = []
+    for a, (v, n, per) in enumerate(zip(vals, shape, grid.periodic)):
+        c = math.floor(v + 0.5)
+        if per:
+            shift = c // n
+            if shift:
+                c -= shift * n
+                x[a] -= shift * n
+        elif not 0 <= c < n:
+            raise GridError(f"start {tuple(start)} lies outside the grid of shape {shape}")
+        cell.append(c)
+    cell_t = tuple(cell)
     if grid.labels[cell_t] == OBSTACLE:
         raise GridError(f"start {cell_t} lies inside an obstacle")
     return x, cell_t
