@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -31,13 +31,16 @@ vec = st.integers(2, 5).flatmap(
 
 
 @given(vec)
+@example((np.array([1.63943149e-161, 0.0]), np.array([1.0, 1.0])))  # g . g subnormal
+@example((np.array([7.69785816e-202, 7.69785816e-202]), np.array([1.0, 1.0])))  # g . g = 0
 def test_equipotential_velocity_is_orthogonal_to_the_gradient(pair):
     g, f = pair
     v = equipotential_velocity(g, f)
-    gn = np.linalg.norm(g)
-    if gn == 0:
+    if not np.any(g):
         np.testing.assert_array_equal(v, f)  # every direction is equipotential
         return
+    g = g / np.abs(g).max()  # its direction (a gradient of 1e-200 is one, g . g underflows)
+    gn = np.linalg.norm(g)
     assert abs(np.dot(v, g)) <= 1e-12 * gn * max(np.linalg.norm(f), 1.0)
     # it is the projection of f: f - v is parallel to g, and v is not longer than f
     r = f - v
@@ -69,6 +72,20 @@ def test_streamline_velocity_is_speed_limited_descent():
     v = streamline_velocity(g, speed=2.0, gain=10.0)  # v = -c grad, unless faster than 2
     np.testing.assert_allclose(v[1], -10.0 * g[1])
     np.testing.assert_allclose(np.linalg.norm(v[0]), 2.0)
+
+
+def test_tiny_and_huge_gradients_keep_their_direction():
+    # |g|^2 underflows below 1e-154 and overflows above 1e154; the direction does not
+    g = np.array([[1e-200, 1e-200], [3e-170, 4e-170], [3e160, 4e160], [5e-324, 0.0]])
+    v = streamline_velocity(g, speed=2.0)
+    np.testing.assert_allclose(v, [[-np.sqrt(2), -np.sqrt(2)], [-1.2, -1.6], [-1.2, -1.6],
+                                   [-2.0, 0.0]], rtol=1e-15)
+    # with a gain the command is -c grad: it underflows like grad itself
+    np.testing.assert_allclose(streamline_velocity(g[1], speed=2.0, gain=1e10),
+                               -1e10 * g[1], rtol=1e-15)
+    e = equipotential_velocity(g[:3], [[1.0, 0.0], [0.0, 1.0], [4.0, -3.0]])
+    np.testing.assert_allclose(e, [[0.5, -0.5], [-0.48, 0.36], [4.0, -3.0]], rtol=1e-15,
+                               atol=1e-15)
 
 
 def test_admittance_velocity():

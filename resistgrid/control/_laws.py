@@ -56,12 +56,24 @@ def streamline_velocity(grad: npt.ArrayLike, *, speed: float, gain: float | None
     [-0.3, -0.4]
     """
     g = np.asarray(grad, dtype=np.float64)
-    n = np.linalg.norm(g, axis=-1, keepdims=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.where(n > 0, speed / np.where(n > 0, n, 1.0), 0.0)
-    if gain is not None:
-        scale = np.minimum(scale, gain)
-    return -g * scale
+    unit, big = _scaled(g)
+    n = np.linalg.norm(unit, axis=-1, keepdims=True)  # |g| / big, in [1, sqrt(n)]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        direction = np.where(n > 0, unit / np.where(n > 0, n, 1.0), 0.0)
+        if gain is None:
+            return -speed * direction
+        # the gain caps the speed at gain * |g|, |g| = big * n (it may underflow to 0)
+        return -np.minimum(speed, gain * big * n) * direction
+
+
+def _scaled(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``g`` over its largest absolute component, and that component (per
+    vector, keepdims): a direction whose squares neither underflow (a
+    gradient of 1e-200) nor overflow; zero vectors stay zero."""
+    big = np.max(np.abs(g), axis=-1, keepdims=True)
+    unit = np.divide(g, big, out=np.zeros(np.broadcast_shapes(g.shape, big.shape)),
+                     where=big > 0)
+    return unit, big
 
 
 def equipotential_velocity(grad: npt.ArrayLike, force: npt.ArrayLike, *,
@@ -106,6 +118,7 @@ def equipotential_velocity(grad: npt.ArrayLike, force: npt.ArrayLike, *,
     """
     g = np.asarray(grad, dtype=np.float64)
     f = np.asarray(force, dtype=np.float64)
+    g, _ = _scaled(g)  # only its direction matters, and g . g must not underflow
     gg = np.einsum("...k,...k->...", g, g)[..., None]
     with np.errstate(divide="ignore", invalid="ignore"):
         coef = np.where(gg > 0, np.einsum("...k,...k->...", g, f)[..., None]
