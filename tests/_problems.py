@@ -11,8 +11,11 @@ __all__ = ["conductances", "island", "labels"]
 
 
 def labels(shape, seed, *, fraction=0.15, source=False):
-    """Random obstacles over ``fraction`` of the cells, a goal and (optionally) a source."""
-    rng = np.random.default_rng(seed)
+    """Random obstacles over ``fraction`` of the cells, a goal and (optionally) a source.
+
+    ``seed`` may be a ``numpy.random.Generator``, which goes on drawing
+    from where this leaves it."""
+    rng = np.random.default_rng(seed)  # a Generator is returned as it is
     lab = np.where(rng.random(shape) < fraction, rg.OBSTACLE, rg.FREE).astype(np.int8)
     flat = lab.reshape(-1)
     cells = rng.choice(flat.size, size=2, replace=False)

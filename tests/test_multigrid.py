@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from _problems import labels
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
@@ -23,13 +24,7 @@ from resistgrid.solvers.multigrid._diagonal import diagonal_and_leak, shape_3d
 
 def _random_grid(shape, seed, *, periodic=False, fraction=0.2, source=False, conductance=False):
     rng = np.random.default_rng(seed)
-    lab = np.where(rng.random(shape) < fraction, rg.OBSTACLE, rg.FREE).astype(np.int8)
-    flat = lab.reshape(-1)
-    cells = rng.choice(flat.size, size=2, replace=False)
-    flat[cells[0]] = rg.GOAL
-    if source:
-        flat[cells[1]] = rg.SOURCE
-    grid = rg.Grid(lab, periodic=periodic)
+    grid = rg.Grid(labels(shape, rng, fraction=fraction, source=source), periodic=periodic)
     if conductance:
         cond = [rng.lognormal(0.0, 0.7, size=grid.pair_shape(a)) for a in range(grid.ndim)]
         grid = grid.replace(conductance=cond)

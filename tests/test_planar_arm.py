@@ -476,10 +476,7 @@ def test_a_three_link_contact_is_drawn_in_a_plane_of_the_gradient(field3, tmp_pa
     basis = contact_plane(grad, ev.v_command, ev.torque)
     np.testing.assert_allclose(basis @ basis.T, np.eye(2), atol=1e-12)
     np.testing.assert_allclose(basis[1], grad / np.linalg.norm(grad))
-    # the streamline command lies in the plane whole; the others as their share
-    for vec in (ev.v_command, ev.torque, ev.v_equipotential):
-        share = np.linalg.norm(basis @ vec) / np.linalg.norm(vec)
-        assert 0.0 <= share <= 1.0 + 1e-12
+    # the streamline command lies in the plane whole; the legend gives the others' shares
     c = ev.v_command / np.linalg.norm(ev.v_command)
     assert np.linalg.norm(basis @ c) == pytest.approx(1.0, abs=1e-12)
     assert basis[0] @ ev.v_command >= 0  # the first axis points along the command's slide

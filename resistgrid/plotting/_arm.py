@@ -351,8 +351,8 @@ def plot_contact(event, grad, axes=None, *, arm=None, obstacle=None, title=None)
     recorded them on the event (``v_command``, ``torque``,
     ``v_equipotential``, and the command taken, ``v_follow``).
 
-    A two-joint event is drawn on the axes :math:`(\\dot\theta_1,
-    \\dot\theta_2)`.  With more joints the equipotential is a hyperplane, so
+    A two-joint event is drawn on the axes :math:`(\\dot\\theta_1,
+    \\dot\\theta_2)`.  With more joints the equipotential is a hyperplane, so
     the right panel is a plane through ``grad`` (:func:`contact_plane`): its
     axes are the unit gradient and the part of ``v_psi`` orthogonal to it
     (of the sensed torque where ``v_psi`` is along the gradient, as the
