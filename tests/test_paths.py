@@ -559,3 +559,68 @@ def test_a_rounding_level_minimum_in_a_dead_end_is_reported_flat():
     for path in (rg.streamline(f, (2, 1)), rg.current_path(f, (2, 1))):
         assert path.status == "stalled"
         assert "flat" in path.message and "start_as_source" in path.message
+
+
+def _pollock_points(path, fc, substeps):
+    """Every point of ``path`` again, from the closed form of the flow in each
+    cell: ``v_a(s) = lo + (hi - lo)(s + 1/2)``, so ``s_a(t) = s_a + v0_a
+    (e^(b t) - 1) / b``, the exit time the least ``ln(v_face / v0) / b`` of
+    the axes moving towards a face, and ``substeps`` points at equal times.
+    Each cell starts from the path's own point on its entry face, so the
+    rounding of one cell does not carry into the next."""
+    shape = tuple(int(n) for n in fc.shape)
+    out = [np.asarray(path.points[0], dtype=np.float64)]
+    for j, c in enumerate(path.cells[:-1]):
+        flat = np.ravel_multi_index(tuple(c), shape)
+        h2 = np.asarray(fc.spacing) ** 2
+        lo = fc.vminus[:, flat] / h2
+        hi = fc.vplus[:, flat] / h2
+        s = path.points[j * substeps] - c
+        b = hi - lo
+        v0 = lo + b * (s + 0.5)
+        times = []
+        for a in range(len(shape)):
+            toward = hi[a] if v0[a] > 0 else lo[a]
+            if v0[a] == 0 or np.sign(toward) != np.sign(v0[a]):
+                times.append(np.inf)
+            elif b[a] == 0:
+                times.append((0.5 * np.sign(v0[a]) - s[a]) / v0[a])
+            else:  # ln(v_face / v0) / b, with v_face - v0 = b d (d to the face)
+                d = 0.5 * np.sign(v0[a]) - s[a]
+                times.append(np.log1p(b[a] * d / v0[a]) / b[a])
+        axis = int(np.argmin(times))
+        for k in range(1, substeps + 1):
+            t = times[axis] * k / substeps
+            with np.errstate(invalid="ignore", divide="ignore"):
+                move = np.where(b == 0, v0 * t, v0 * np.expm1(b * t) / b)
+            p = np.clip(s + move, -0.5, 0.5)
+            if k == substeps:
+                p[axis] = 0.5 * np.sign(v0[axis])
+            out.append(c + p)
+    out.append(np.asarray(path.cells[-1], dtype=np.float64))  # the goal's centre
+    return np.array(out)
+
+
+@pytest.mark.parametrize("grid", [rg.gallery.boxes((96, 96)), rg.gallery.rooms((24,) * 3, room=6)],
+                         ids=["boxes 2-D", "rooms 3-D"])
+@pytest.mark.parametrize("substeps", [1, 3, 4])
+def test_streamline_points_follow_the_closed_form_in_every_cell(grid, substeps):
+    """The kernel's points (one exponential per axis and cell, its powers by
+    recursion) against the closed form evaluated directly, on paths of
+    hundreds of cells in 2-D and 3-D."""
+    from resistgrid.paths._faces import descent_faces
+
+    f = rg.solve_robust(grid)
+    fc = descent_faces(f)
+    rng = np.random.default_rng(11)
+    starts = np.argwhere(rg.paths.goal_connected(f.network) & (grid.labels == rg.FREE))
+    crossed = 0
+    for s in starts[rng.choice(len(starts), 12, replace=False)]:
+        x = s + rng.uniform(-0.45, 0.45, s.size)
+        p = rg.streamline(f, x, substeps=substeps)
+        assert p.reached
+        ref = _pollock_points(p, fc, substeps)
+        assert ref.shape == p.points.shape
+        np.testing.assert_allclose(p.points, ref, rtol=0, atol=1e-9)
+        crossed += len(p.cells) - 1
+    assert crossed > 100

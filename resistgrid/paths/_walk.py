@@ -10,7 +10,7 @@ from numba import njit
 from ._faces import Faces
 from ._status import BLOCKED, FLAT, MAXSTEPS, REACHED, TRAPPED
 
-__all__ = ["run_walk", "walk"]
+__all__ = ["run_walk", "trace", "unravel", "walk"]
 
 
 @njit(cache=True, nogil=True)
@@ -29,6 +29,14 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
     vhi = np.empty(nd)
     snew = np.empty(nd)
     sprev = np.empty(nd)
+    v0s = np.empty(nd)
+    bs = np.empty(nd)
+    grow = np.empty(nd)
+    q = np.empty(nd)
+    small = np.empty(nd, dtype=np.bool_)
+    inv_h2 = np.empty(nd)
+    for a in range(nd):
+        inv_h2[a] = 1.0 / (spacing[a] * spacing[a])
     flat = st[1]
     npts = st[2]
     ncells = st[3]
@@ -61,9 +69,8 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
             break
         scale = 0.0
         for a in range(nd):
-            h2 = spacing[a] * spacing[a]
-            vlo[a] = vminus[a, flat] / h2
-            vhi[a] = vplus[a, flat] / h2
+            vlo[a] = vminus[a, flat] * inv_h2[a]
+            vhi[a] = vplus[a, flat] * inv_h2[a]
             scale = max(scale, abs(vlo[a]), abs(vhi[a]))
         if scale == 0.0:
             status = FLAT
@@ -112,19 +119,30 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
             s[axis] = min(0.5, max(-0.5, s[axis] + direction * 1e-7))
             kicks += 1
             continue
+        # s_a(t) = s_a + v0_a (exp(b_a t) - 1) / b_a at t_k = k tmin / K: one
+        # expm1 per axis, exp(k y) - 1 = (1 + p)^k - 1 by q_k = q_(k-1) + p (1 + q_(k-1))
+        dt = tmin / substeps
         for a in range(nd):
             sprev[a] = s[a]
+            b = vhi[a] - vlo[a]
+            v0s[a] = vlo[a] + b * (s[a] + 0.5)
+            bs[a] = b
+            y = b * dt
+            small[a] = abs(y) < 1e-8
+            grow[a] = 0.0 if small[a] else math.expm1(y)
+            q[a] = 0.0
         for k in range(1, substeps + 1):
-            t = tmin * k / substeps
+            t = dt * k
             for a in range(nd):
                 if k == substeps and a == axis:
                     snew[a] = 0.5 * direction
+                    continue
+                if small[a]:
+                    move = v0s[a] * t * (1.0 + 0.5 * bs[a] * t)
                 else:
-                    b = vhi[a] - vlo[a]
-                    v0 = vlo[a] + b * (s[a] + 0.5)
-                    y = b * t
-                    p1 = 1.0 + 0.5 * y if abs(y) < 1e-8 else math.expm1(y) / y
-                    snew[a] = min(0.5, max(-0.5, s[a] + v0 * t * p1))
+                    q[a] += grow[a] * (1.0 + q[a])
+                    move = v0s[a] * (q[a] / bs[a])
+                snew[a] = min(0.5, max(-0.5, s[a] + move))
             seg = 0.0
             wseg = 0.0
             for a in range(nd):
@@ -171,34 +189,77 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
     st[5] = kicks
 
 
-def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int, record: bool):
-    """Run the walk kernel from point ``x0``, growing its buffers as needed.
-
-    Returns (status, points, flat cells, length, world length).
-    """
-    nd = int(fc.shape.shape[0])
-    c = np.floor(x0 + 0.5).astype(np.int64)
-    s = np.asarray(x0, dtype=np.float64) - c
-    flat = int(np.dot(c, fc.strides))
-    st = np.array([-1, flat, 1, 1, 0, 0], dtype=np.int64)
+@njit(cache=True, nogil=True)
+def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, max_cells,
+          substeps, record):
+    """:func:`walk` from the point ``x0`` to its end, its buffers grown as
+    needed: (status, points, flat cells, length, world length); without
+    ``record``, no points and the first and last cell only."""
+    nd = shape.shape[0]
+    c = np.empty(nd, dtype=np.int64)
+    s = np.empty(nd)
+    flat = 0
+    for a in range(nd):
+        ci = math.floor(x0[a] + 0.5)
+        c[a] = ci
+        s[a] = x0[a] - ci
+        flat += ci * strides[a]
+    st = np.empty(6, dtype=np.int64)
+    st[0] = -1
+    st[1] = flat
+    st[2] = 1
+    st[3] = 1
+    st[4] = 0
+    st[5] = 0
     acc = np.zeros(2)
     if record:
         pts = np.empty((1024, nd))
         cells = np.empty(256, dtype=np.int64)
-        pts[0] = c + s
+        for a in range(nd):
+            pts[0, a] = c[a] + s[a]
         cells[0] = flat
     else:
         pts = np.empty((1, nd))
         cells = np.empty(1, dtype=np.int64)
     while True:
-        walk(st, c, s, acc, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic,
-             fc.spacing, fc.goal, fc.blocked, max_cells, substeps, pts, cells)
+        walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+             max_cells, substeps, pts, cells)
         if st[0] != -1:
             break
         if st[2] + substeps + 2 > pts.shape[0]:
-            pts = np.concatenate([pts, np.empty_like(pts)])
+            more = np.empty((2 * pts.shape[0], nd))
+            more[: pts.shape[0]] = pts
+            pts = more
         if st[3] + 1 > cells.shape[0]:
-            cells = np.concatenate([cells, np.empty_like(cells)])
+            longer = np.empty(2 * cells.shape[0], dtype=np.int64)
+            longer[: cells.shape[0]] = cells
+            cells = longer
     if record:
-        return int(st[0]), pts[: st[2]].copy(), cells[: st[3]].copy(), acc[0], acc[1]
-    return int(st[0]), None, np.array([flat, st[1]]), acc[0], acc[1]
+        return st[0], pts[: st[2]].copy(), cells[: st[3]].copy(), acc[0], acc[1]
+    ends = np.empty(2, dtype=np.int64)
+    ends[0] = flat
+    ends[1] = st[1]
+    return st[0], pts, ends, acc[0], acc[1]
+
+
+@njit(cache=True, nogil=True)
+def unravel(flat, strides, shape):
+    """C-order flat indices to coordinates, shape (len(flat), ndim)."""
+    nd = shape.shape[0]
+    out = np.empty((flat.shape[0], nd), dtype=np.int64)
+    for i in range(flat.shape[0]):
+        for a in range(nd):
+            out[i, a] = (flat[i] // strides[a]) % shape[a]
+    return out
+
+
+def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int, record: bool):
+    """Run the walk kernel from point ``x0`` (:func:`trace`).
+
+    Returns (status, points, flat cells, length, world length); without
+    ``record``, points is None and the cells are the first and the last.
+    """
+    status, pts, cells, length, wlength = trace(
+        x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
+        fc.blocked, max_cells, substeps, record)
+    return int(status), pts if record else None, cells, float(length), float(wlength)
