@@ -11,7 +11,7 @@ from .._validation import check_choice
 from ..connectivity._pairs import axis_slice
 from ._faces import descent_faces, field_cache
 from ._follow import follow
-from ._path import Path, check_max_cells, start_point
+from ._path import Path, check_max_cells, flat_index, start_point
 from ._robust import choose_field
 from ._verdict import finish, no_path
 
@@ -111,7 +111,7 @@ def current_path(
     fc = descent_faces(used)
     iplus, iminus = current_faces(used)
     mc = check_max_cells(max_cells, grid.size)
-    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    flat0 = flat_index(cell, grid.shape)
     none = no_path(field, used, fc, cell, flat0, np.asarray(cell, dtype=float), "current")
     if none is not None:
         return none

@@ -15,7 +15,8 @@ from ..grid import OBSTACLE
 if TYPE_CHECKING:  # pragma: no cover
     from ..field import Field
 
-__all__ = ["Path", "check_max_cells", "normalise_start", "normalize_start", "start_point"]
+__all__ = ["Path", "check_max_cells", "flat_index", "normalise_start", "normalize_start",
+           "start_point"]
 
 
 @dataclass(eq=False)
@@ -127,6 +128,20 @@ def start_point(start, grid) -> tuple[np.ndarray, tuple[int, ...]]:
     if grid.labels[cell_t] == OBSTACLE:
         raise GridError(f"start {cell_t} lies inside an obstacle")
     return x, cell_t
+
+
+def flat_index(cell, shape) -> int:
+    """The C-order flat index of ``cell`` (a tuple of ints inside ``shape``).
+
+    Examples
+    --------
+    >>> flat_index((1, 2, 3), (4, 5, 6))
+    45
+    """
+    flat = 0
+    for c, n in zip(cell, shape):
+        flat = flat * n + c
+    return flat
 
 
 def check_max_cells(max_cells, size: int) -> int:

@@ -12,7 +12,7 @@ import numpy.typing as npt
 from .._validation import check_choice, check_integer
 from ..grid import SOURCE
 from ._faces import Faces, descent_faces
-from ._path import Path, check_max_cells, start_point
+from ._path import Path, check_max_cells, flat_index, start_point
 from ._robust import choose_field
 from ._status import REACHED
 from ._verdict import finish, no_path
@@ -121,7 +121,7 @@ def streamline(
     used = choose_field(field, robust)
     fc = descent_faces(used)
     mc = check_max_cells(max_cells, grid.size)
-    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    flat0 = flat_index(cell, grid.shape)
     none = no_path(field, used, fc, cell, flat0, x0, "streamline")
     if none is not None:
         return none
@@ -156,7 +156,7 @@ def _source_exits(fld, fc: Faces, cell, grid) -> list[np.ndarray]:
     displaced towards that cell; the streamline keeps the shortest.
     """
     centre = np.asarray(cell, dtype=np.float64)
-    flat0 = int(np.ravel_multi_index(cell, grid.shape))
+    flat0 = flat_index(cell, grid.shape)
     out = [centre]
     for a in range(grid.ndim):
         for d, v in ((1, fc.vplus[a, flat0]), (-1, -fc.vminus[a, flat0])):
@@ -180,7 +180,7 @@ def _leave_source(fld, fc: Faces, cell, grid) -> np.ndarray:
     nd = grid.ndim
     shape = grid.shape
     centre = np.asarray(cell, dtype=np.float64)
-    flat0 = int(np.ravel_multi_index(cell, shape))
+    flat0 = flat_index(cell, shape)
     passable = fc.connected | fc.goal
     if fld.representation == "log_u":
         score = -np.asarray(fld.log_u).ravel()
@@ -204,14 +204,14 @@ def _leave_source(fld, fc: Faces, cell, grid) -> np.ndarray:
             nb = step(cell, a, d)
             if nb is None or v <= 0:
                 continue
-            j = int(np.ravel_multi_index(nb, shape))
+            j = flat_index(nb, shape)
             if passable[j] and j not in origin:
                 origin[j] = (a, d)
                 queue.append((nb, 1))
     best, face, target = np.inf, None, None
     while queue:
         c, depth = queue.popleft()
-        j = int(np.ravel_multi_index(c, shape))
+        j = flat_index(c, shape)
         if score[j] < best:
             best, face, target = score[j], origin[j], c
         if fc.goal[j] or depth >= SOURCE_RING:
@@ -221,7 +221,7 @@ def _leave_source(fld, fc: Faces, cell, grid) -> np.ndarray:
                 nb = step(c, a, d)
                 if nb is None:
                     continue
-                k = int(np.ravel_multi_index(nb, shape))
+                k = flat_index(nb, shape)
                 if passable[k] and k not in origin and k != flat0:
                     origin[k] = origin[j]
                     queue.append((nb, depth + 1))

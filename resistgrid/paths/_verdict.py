@@ -14,6 +14,7 @@ from ..grid import SOURCE
 from ._faces import NOISE, Faces
 from ._path import Path
 from ._status import FLAT, REACHED, REASONS, TRAPPED
+from ._walk import unravel
 
 __all__ = ["NO_PATH_RTOL", "finish", "no_path", "start_connected"]
 
@@ -105,8 +106,7 @@ def finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlengt
            method) -> Path:
     """The Path of a walk that ended with kernel ``status``: reached, or
     stalled with a message that says where and why."""
-    shape = tuple(int(v) for v in fc.shape)
-    cells = np.array(np.unravel_index(cells_flat, shape)).T.astype(np.int64)
+    cells = unravel(np.asarray(cells_flat, dtype=np.int64), fc.strides, fc.shape)
     if status == REACHED:
         st, goal, msg = "reached", tuple(int(v) for v in cells[-1]), ""
     else:
