@@ -3,6 +3,7 @@ expected and what was given."""
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterable, Sequence
 
@@ -80,9 +81,9 @@ def _real(value) -> float | None:
         return None
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond float's range
         return None
-    return x if np.isfinite(x) else None
+    return x if math.isfinite(x) else None
 
 
 def check_positive(name: str, value) -> float:
@@ -102,12 +103,24 @@ def check_nonnegative(name: str, value) -> float:
 
 
 def check_integer(name: str, value, *, minimum: int | None = None) -> int:
-    """A whole number (``4`` or ``4.0``, not ``True``), at least ``minimum`` if given."""
-    x = _real(value)
-    if x is None or not x.is_integer() or (minimum is not None and x < minimum):
-        least = "" if minimum is None else f" >= {minimum}"
+    """A whole number (``4`` or ``4.0``, not ``True``) of at most 64 bits, at
+    least ``minimum`` if given."""
+    if type(value) is int:
+        whole = value  # exact, however large
+    else:
+        x = _real(value)
+        whole = int(x) if x is not None and x.is_integer() else None
+    least = "" if minimum is None else f" >= {minimum}"
+    if whole is None or (minimum is not None and whole < minimum):
         raise ParameterError(f"{name} must be an integer{least}; got {value!r}")
-    return int(x)
+    if not -_INT64 <= whole < _INT64:
+        raise ParameterError(f"{name} must be an integer{least} of at most 64 bits (below "
+                             f"2**63); got {value!r}")
+    return whole
+
+
+#: Integers go to compiled kernels as 64-bit signed values.
+_INT64 = 2**63
 
 
 def check_integer_choice(name: str, value, choices: Sequence[int]) -> int:

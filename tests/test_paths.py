@@ -403,6 +403,14 @@ def test_bad_options_are_refused():
         rg.streamline(f, (1, 1), max_cells=-3)
     with pytest.raises(rg.GridError, match="robust"):
         rg.streamline(f, (1, 1), robust="maybe")
+    # integers beyond 64 bits (float() overflows on them; the kernel takes int64)
+    for big in (2**63, 10**400):
+        with pytest.raises(rg.ParameterError, match=r"max_cells must be an integer >= 1 of at "
+                                                    r"most 64 bits .* got \d+$"):
+            rg.streamline(f, (1, 1), max_cells=big)
+    with pytest.raises(rg.ParameterError, match="substeps must be an integer >= 1; got -"):
+        rg.streamline(f, (1, 1), substeps=-10**400)
+    assert rg.streamline(f, (1, 1), max_cells=2**63 - 1).reached
     with pytest.raises(rg.GridError, match=r"outside the grid .* axis 1"):
         sample_gradient(f, [[1.0, 6.2]])
     with pytest.raises(rg.GridError, match=r"shape \(M, 2\)"):
