@@ -37,6 +37,8 @@ from scipy.sparse.csgraph import dijkstra
 
 import resistgrid as rg
 from resistgrid.paths import Planner, goal_connected, valid_cells
+from resistgrid.paths._faces import descent_faces
+from resistgrid.paths._walk import run_walk
 
 ROOT = Path(__file__).resolve().parents[1]
 MAPS = Path(os.environ.get("RESISTGRID_MAPS", ROOT.parent / "shared" / "maps"))
@@ -333,21 +335,38 @@ def part_speed(args, rng):
     worlds = [("2-D boxes 512^2", rg.gallery.boxes((512, 512))),
               ("2-D maze 321^2", rg.gallery.maze(160, seed=0)),
               ("3-D rooms 96^3", rg.gallery.rooms((96,) * 3, room=16))]
+    per_cell = {}
     for name, grid in worlds:
         r = rg.solve_robust(grid)
         conn = np.argwhere(goal_connected(r.network))
-        starts = conn[rng.choice(len(conn), 200, replace=False)]
-        _, t_first = timed(rg.streamline, r, tuple(starts[0]))  # builds the face data
-        paths, dt = timed(lambda r=r, starts=starts: [rg.streamline(r, tuple(s)) for s in starts])
+        starts = [tuple(int(v) for v in s) for s in conn[rng.choice(len(conn), 200, replace=False)]]
+        _, t_first = timed(rg.streamline, r, starts[0])  # builds the face data
+        fc = descent_faces(r)
+        points = [np.asarray(s, dtype=np.float64) for s in starts]
+        calls = kernel = np.inf
+        for _ in range(3):  # interleaved, the best of three each
+            paths, dt = timed(lambda r=r, starts=starts: [rg.streamline(r, s) for s in starts])
+            calls = min(calls, dt)
+            _, dt = timed(lambda fc=fc, points=points: [run_walk(fc, x, 10**9, 4, True)
+                                                        for x in points])
+            kernel = min(kernel, dt)
         cells = sum(len(p.cells) for p in paths)
+        per_cell[name] = calls / cells
         rows.append([name, f"{t_first * 1e3:.0f}", f"{sum(p.reached for p in paths)}/200",
-                     cells, f"{dt * 1e3:.1f}", f"{dt / cells * 1e9:.0f}"])
+                     f"{cells / 200:.0f}", f"{calls * 1e3:.1f}", f"{calls / cells * 1e9:.0f}",
+                     f"{kernel / cells * 1e9:.0f}"])
+    base = min(per_cell["2-D boxes 512^2"], per_cell["2-D maze 321^2"])
+    for row, name in zip(rows, per_cell):
+        row.append(f"{per_cell[name] / base:.2f}")
     print("\n### Streamlines from 200 sampled goal-connected starts (robust field)\n")
-    print("First call: the face data built once per field. ns per cell: the 200 calls' time "
-          "over the cells they cross, Python's per-call work included (about 0.1 ms a call, "
-          "which weighs on the short paths of the 3-D world).\n")
-    print(table(["world", "first call (ms)", "reached", "cells crossed", "200 calls (ms)",
-                 "ns per cell"], rows))
+    print("First call: the face data built once per field. Per cell: the 200 calls' time "
+          "over the cells they cross (best of three, interleaved), with Python's work per "
+          "call (some 30 us, which weighs on the short paths of the 3-D world), and the "
+          "walk alone. Ratio: per "
+          "cell against the faster 2-D world of this run (a 3-D cell has six faces, a "
+          "2-D cell four).\n")
+    print(table(["world", "first call (ms)", "reached", "cells a path", "200 calls (ms)",
+                 "ns per cell", "walk alone (ns per cell)", "per cell / 2-D"], rows))
 
 
 # ---------------------------------------------------------------------------

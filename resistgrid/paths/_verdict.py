@@ -108,7 +108,7 @@ def finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlengt
     stalled with a message that says where and why."""
     cells = unravel(np.asarray(cells_flat, dtype=np.int64), fc.strides, fc.shape)
     if status == REACHED:
-        st, goal, msg = "reached", tuple(int(v) for v in cells[-1]), ""
+        st, goal, msg = "reached", tuple(cells[-1].tolist()), ""
     else:
         st, goal = "stalled", None
         where = tuple(int(v) for v in cells[-1])
