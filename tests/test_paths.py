@@ -632,3 +632,45 @@ def test_streamline_points_follow_the_closed_form_in_every_cell(grid, substeps):
         np.testing.assert_allclose(p.points, ref, rtol=0, atol=1e-9)
         crossed += len(p.cells) - 1
     assert crossed > 100
+
+
+@st.composite
+def _conducting_grids(draw):
+    """Small non-periodic 2-D and 3-D grids: random obstacles, log-normal
+    conductances, unequal spacings and one or two goals."""
+    from tests._problems import conductances, labels
+
+    shape = tuple(draw(st.lists(st.integers(3, 8), min_size=2, max_size=3)))
+    seed = draw(st.integers(0, 2**16))
+    rng = np.random.default_rng(seed)
+    lab = labels(shape, rng, fraction=0.2)
+    if draw(st.booleans()):
+        free = np.argwhere(lab == rg.FREE)
+        lab[tuple(free[rng.integers(len(free))])] = rg.GOAL
+    spacing = tuple(draw(st.lists(st.floats(0.25, 4.0), min_size=len(shape),
+                                  max_size=len(shape))))
+    g = conductances(shape, (False,) * len(shape), seed)
+    return rg.Grid(lab, spacing=spacing, conductance=g), seed
+
+
+@settings(max_examples=60, deadline=None)
+@given(case=_conducting_grids(), substeps=st.integers(1, 6))
+def test_streamline_points_follow_the_closed_form_on_random_grids(case, substeps):
+    """Every point of a streamline from every goal-connected free cell (an
+    off-centre start in it) against the closed form of the flow in each cell.
+    The field is the robust one: a float64 potential at the rail has faces of
+    rounding noise, where the flow (and any closed form of it) is decided by
+    the rounding."""
+    from resistgrid.paths._faces import descent_faces
+
+    grid, seed = case
+    f = rg.solve_robust(grid)
+    fc = descent_faces(f)
+    rng = np.random.default_rng(seed)
+    starts = np.argwhere(rg.paths.goal_connected(f.network) & (grid.labels == rg.FREE))
+    for s in starts:
+        p = rg.streamline(f, s + rng.uniform(-0.4, 0.4, s.size), substeps=substeps)
+        assert p.reached
+        ref = _pollock_points(p, fc, substeps)
+        assert ref.shape == p.points.shape
+        np.testing.assert_allclose(p.points, ref, rtol=0, atol=1e-9)
