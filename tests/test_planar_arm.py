@@ -312,6 +312,81 @@ def test_the_tip_never_leaves_the_reach(lengths, base, data):
     assert arm.reach == math.fsum(lengths)
 
 
+# -- inverse kinematics ----------------------------------------------------------------------
+
+
+@given(lengths=st.lists(st.floats(0.05, 5.0), min_size=1, max_size=8),
+       base=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
+       where=st.floats(0.0, 1.0), angle=st.floats(-math.pi, math.pi))
+def test_inverse_kinematics_reaches_every_point_of_the_annulus(lengths, base, where, angle):
+    """Targets anywhere between the inner and the outer rim (both rims included)
+    of arms of 1-8 links: the tip lands within the tolerance."""
+    arm = PlanarArm(lengths, base=base)
+    r = arm.inner_reach + where * (arm.reach - arm.inner_reach)
+    target = np.asarray(base) + r * np.array([math.cos(angle), math.sin(angle)])
+    q = arm.inverse(target)
+    assert q.shape == (arm.n_joints,) and np.all((-np.pi <= q) & (q < np.pi))
+    # 1e-12 of the reach, and the rounding of a target placed on a rim
+    assert np.hypot(*(arm.tip(q) - target)) <= 1e-12 * arm.reach + 1e-14 * (
+        arm.reach + abs(base[0]) + abs(base[1]))
+
+
+def test_inverse_kinematics_rims_and_redundancy(rng):
+    arm = PlanarArm([1.0, 2.5, 0.5])
+    assert arm.inner_reach == 1.0  # 2 * 2.5 - 4
+    # on the outer rim the arm is stretched, on the inner one folded about its longest link
+    np.testing.assert_allclose(arm.inverse((0.0, 4.0)), [np.pi / 2, 0.0, 0.0], atol=1e-15)
+    q = arm.inverse((0.0, -1.0))
+    np.testing.assert_allclose(np.cos(np.cumsum(q)), [0.0, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(np.sin(np.cumsum(q)), [1.0, -1.0, 1.0], atol=1e-15)
+    # three joints for a point: a family of answers, q0 picks the one nearby
+    for _ in range(50):
+        q_true = rng.uniform(-np.pi, np.pi, 3)
+        target = arm.tip(q_true)
+        if not arm.inner_reach + 1e-3 < np.hypot(*target) < arm.reach - 1e-3:
+            continue
+        near = arm.inverse(target, q0=q_true + rng.normal(0.0, 1e-3, 3))
+        gap = np.abs(np.angle(np.exp(1j * (near - q_true))))
+        assert gap.max() < 0.05
+        np.testing.assert_allclose(arm.tip(near), target, atol=1e-11)
+
+
+def test_inverse_kinematics_refuses_points_out_of_reach():
+    arm = PlanarArm([1.0, 2.5, 0.5], base=(1.0, 0.0))
+    with pytest.raises(rg.ParameterError, match=r"point must be within reach \(1 <= \|point - "
+                                                r"base\| <= 4 m\); got \(5\.5, 0\) at 4\.5 m"):
+        arm.inverse((5.5, 0.0))
+    with pytest.raises(rg.ParameterError, match=r"within reach .* got \(1\.5, 0\) at 0\.5 m"):
+        arm.inverse((1.5, 0.0))
+    for bad in [(np.nan, 0.0), (1.0,), "xy", (1.0, 2.0, 3.0)]:
+        with pytest.raises(rg.ParameterError, match="point must be a finite"):
+            arm.inverse(bad)
+    with pytest.raises(rg.ParameterError, match="q0 must be 3 finite angles"):
+        arm.inverse((2.0, 1.0), q0=[0.0, np.inf, 0.0])
+    with pytest.raises(rg.ParameterError, match=r"q must have shape \(\.\.\., 3\)"):
+        arm.inverse((2.0, 1.0), q0=[0.0, 1.0])
+    with pytest.raises(rg.ParameterError, match="maxiter"):
+        arm.inverse((2.0, 1.0), maxiter=0)
+    with pytest.raises(rg.ParameterError, match="tol"):
+        arm.inverse((2.0, 1.0), tol=-1.0)
+    with pytest.raises(rg.exceptions.SolverError, match="did not bring the tip within"):
+        arm.inverse((2.0, 1.0), maxiter=1, tol=1e-15)
+
+
+def test_two_link_inverse_picks_the_elbow_nearer_q0(rng):
+    two = TwoLinkArm(0.7, 1.3, base=(0.2, -0.4))
+    planar = PlanarArm([0.7, 1.3], base=(0.2, -0.4))
+    for _ in range(40):
+        q_true = rng.uniform(-np.pi, np.pi, 2)
+        if abs(math.sin(q_true[1])) < 0.05:
+            continue
+        target = two.tip(q_true)
+        for q in (two.inverse(target, q0=q_true + 0.01), planar.inverse(target, q0=q_true)):
+            np.testing.assert_allclose(np.angle(np.exp(1j * (q - q_true))), 0.0, atol=1e-7)
+        elbow = "up" if q_true[1] >= 0 else "down"
+        np.testing.assert_allclose(two.inverse(target, elbow=elbow), q_true, atol=1e-9)
+
+
 # -- the two-link arm is the two-joint planar arm ------------------------------------------
 
 

@@ -86,21 +86,45 @@ class TwoLinkArm(PlanarArm):
         p = self.joints(q)
         return np.ascontiguousarray(p[..., 1, :]), np.ascontiguousarray(p[..., 2, :])
 
-    def inverse(self, point: Sequence[float], *, elbow: str = "up") -> np.ndarray:
-        """Joint angles that put the tip at ``point``.
+    def inverse(self, point: Sequence[float], *, elbow: str | None = None,
+                q0: npt.ArrayLike | None = None) -> np.ndarray:
+        """Joint angles that put the tip at ``point`` (closed form).
 
         Parameters
         ----------
         point : (x, y)
-        elbow : {"up", "down"}
+        elbow : {"up", "down"}, optional
             ``"up"``: ``theta2 >= 0`` ... the elbow on the left of base-tip;
-            ``"down"``: ``theta2 <= 0``.
+            ``"down"``: ``theta2 <= 0``.  Default: the one nearer ``q0`` on
+            the torus where ``q0`` is given, ``"up"`` otherwise.
+        q0 : (theta1, theta2), optional
+            A configuration to stay near (the current one, say), as for
+            :meth:`PlanarArm.inverse`.
 
         Raises
         ------
         ParameterError
             If the point is out of reach.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from resistgrid.arm import TwoLinkArm
+        >>> arm = TwoLinkArm(l1=1.0, l2=1.0)
+        >>> up = arm.inverse((1.0, 1.0))
+        >>> np.round(up, 6).tolist(), np.round(arm.tip(up), 12).tolist()
+        ([0.0, 1.570796], [1.0, 1.0])
+        >>> np.round(arm.inverse((1.0, 1.0), q0=(1.5, -1.5)), 6).tolist()   # elbow down
+        [1.570796, -1.570796]
         """
+        if elbow is None and q0 is not None:
+            q0 = self._q(q0)
+            if q0.shape != (2,) or not np.isfinite(q0).all():
+                raise ParameterError(f"q0 must be 2 finite angles (rad); got {q0.tolist()!r}")
+            both = np.stack([self.inverse(point, elbow=e) for e in ("up", "down")])
+            gap = np.abs(wrap_angle(both - q0)).sum(axis=1)
+            return both[int(np.argmin(gap))]
+        elbow = "up" if elbow is None else elbow
         check_choice("elbow", elbow, ("up", "down"))
         x, y = (np.asarray(point, dtype=np.float64) - np.asarray(self.base)).tolist()
         r2 = x * x + y * y

@@ -15,8 +15,10 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from ..exceptions import ParameterError
+from .._validation import check_integer, check_positive
+from ..exceptions import ParameterError, SolverError
 from ..grid import Grid
+from ._angles import wrap_angle
 from ._chain import chain_joints, check_base, check_lengths
 from ._cspace import cell_configurations, cspace_grid
 from ._geometry import check_margin, check_rects, segment_rect_distance, segments_hit_rects
@@ -197,6 +199,112 @@ class PlanarArm:
         # column j sums the terms of links j .. m: a cumulative sum from the point in
         return np.ascontiguousarray(np.flip(np.cumsum(np.flip(terms, axis=-1), axis=-1), axis=-1))
 
+    @property
+    def inner_reach(self) -> float:
+        """Smallest distance of the tip from the base: ``max(0, 2 l_max - sum l)``."""
+        return max(0.0, 2.0 * max(self.lengths) - self.reach)
+
+    def inverse(self, point: Sequence[float], *, q0: npt.ArrayLike | None = None,
+                tol: float = 1e-12, maxiter: int = 500) -> np.ndarray:
+        """Joint angles that put the tip at ``point``.
+
+        Parameters
+        ----------
+        point : (x, y)
+            Workspace target (m), within the annulus
+            :attr:`inner_reach` ``<= |point - base| <=`` :attr:`reach`.
+        q0 : array_like of n angles, optional, keyword-only
+            Start of the iteration (rad); the answer is the solution it
+            reaches, near ``q0`` where the target is near ``tip(q0)``.  By
+            default each joint after the first bends by ``pi / (n + 1)``,
+            the first points the arm at the target.
+        tol : float, keyword-only
+            Distance of the tip from the target to stop at, relative to
+            :attr:`reach`.
+        maxiter : int, keyword-only
+            Iterations per start.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Angles wrapped into ``[-pi, pi)``.
+
+        Raises
+        ------
+        ParameterError
+            If ``point`` is not a finite point within reach, or on malformed
+            options.
+        SolverError
+            If the iteration does not reach the target from ``q0`` or from
+            eight seeded random starts after it.
+
+        Notes
+        -----
+        With more than two joints the arm is redundant: every target inside
+        the annulus is reached by a family of configurations.  The iteration
+        is damped least squares (Levenberg-Marquardt) on the tip error
+        :math:`e = p - \\mathrm{tip}(q)`,
+
+        .. math::
+
+            \\Delta q = J^T (J J^T + \\lambda^2 I)^{-1} e ,
+
+        a step kept only where it shortens :math:`\\lVert e\\rVert`, with
+        :math:`\\lambda` (m) divided by 3 after a kept step and multiplied by
+        10 after a refused one: the least-norm Gauss-Newton step away from
+        singular configurations, a short gradient step near them (where
+        :math:`J` loses rank).  On the annulus' rims (within ``tol``) the
+        configuration is unique and singular, and is returned directly: every
+        link along the target's direction on the outer rim; on the inner
+        rim, the longest link along it and the others against it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from resistgrid.arm import PlanarArm
+        >>> arm = PlanarArm([1.0, 1.0, 0.5])
+        >>> q = arm.inverse((1.2, 0.9))
+        >>> np.round(arm.tip(q), 10).tolist()
+        [1.2, 0.9]
+        >>> q_near = arm.inverse((1.2, 0.95), q0=q)        # a small move, a small change
+        >>> bool(np.abs(q_near - q).max() < 0.2)
+        True
+        """
+        target = _check_point(point)
+        tol = check_positive("tol", tol)
+        maxiter = check_integer("maxiter", maxiter, minimum=1)
+        n = self.n_joints
+        d = math.dist(target, self.base)
+        slack = 1e-12 * self.reach
+        if not self.inner_reach - slack <= d <= self.reach + slack:
+            raise ParameterError(
+                f"point must be within reach ({self.inner_reach:g} <= |point - base| <= "
+                f"{self.reach:g} m); got ({target[0]:g}, {target[1]:g}) at {d:.6g} m")
+        edge = _boundary_configuration(self, target, d, tol)
+        if edge is not None:
+            return wrap_angle(edge)
+        if q0 is None:  # a curled arm, turned so that its tip points at the target
+            q0 = np.full(n, np.pi / (n + 1))
+            q0[0] = 0.0
+            aim = float(np.angle(np.exp(1j * np.cumsum(q0)) @ np.asarray(self.lengths)))
+            q0[0] = math.atan2(target[1] - self.base[1], target[0] - self.base[0]) - aim
+        else:
+            q0 = self._q(q0)
+            if q0.shape != (n,) or not np.isfinite(q0).all():
+                raise ParameterError(f"q0 must be {n} finite angles (rad); got {q0.tolist()!r}")
+        rng = np.random.default_rng(0)
+        starts = [np.asarray(q0, dtype=np.float64)] + [rng.uniform(-np.pi, np.pi, n)
+                                                        for _ in range(8)]
+        p = np.asarray(target)
+        goal = tol * self.reach
+        for q in starts:
+            q = _damped_least_squares(self, q, p, goal, maxiter)
+            if q is not None:
+                return wrap_angle(q)
+        raise SolverError(f"inverse kinematics did not bring the tip within {goal:.3g} m of "
+                          f"({target[0]:g}, {target[1]:g}) in {maxiter} iterations from q0 "
+                          "or 8 other starts")
+
     # -- collisions ---------------------------------------------------------------
     def link_distances(self, q: npt.ArrayLike, rects: npt.ArrayLike) -> np.ndarray:
         """Exact distance of each link to each rectangle, shape ``(..., n, R)``."""
@@ -320,3 +428,58 @@ class PlanarArm:
         """
         return cspace_grid(self, obstacles, goal, resolution=resolution,
                            singular_sources=singular_sources, margin=margin)
+
+
+def _check_point(point) -> tuple[float, float]:
+    """A finite workspace point ``(x, y)``."""
+    try:
+        x, y = (float(v) for v in np.asarray(point, dtype=np.float64).reshape(-1))
+    except (TypeError, ValueError):
+        raise ParameterError(f"point must be a finite (x, y) in metres; got {point!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ParameterError(f"point must be a finite (x, y) in metres; got {point!r}")
+    return x, y
+
+
+def _boundary_configuration(arm: PlanarArm, target, d: float, tol: float):
+    """The one configuration of a target on the annulus' rim (within ``tol *
+    reach``): every link along the target's direction (the outer rim), or the
+    longest one along it and every other against it (the inner rim); None
+    inside.  The least-squares iteration converges only linearly there,
+    where the tip Jacobian loses rank."""
+    slack = tol * arm.reach
+    outer = d >= arm.reach - slack
+    inner = arm.inner_reach > 0 and d <= arm.inner_reach + slack
+    if not (outer or inner):
+        return None
+    alpha = math.atan2(target[1] - arm.base[1], target[0] - arm.base[0])
+    phi = np.full(arm.n_joints, alpha)  # absolute link angles
+    if inner:
+        phi += np.pi
+        phi[int(np.argmax(arm.lengths))] = alpha
+    return np.diff(phi, prepend=0.0)
+
+
+def _damped_least_squares(arm: PlanarArm, q: np.ndarray, p: np.ndarray, goal: float,
+                          maxiter: int) -> np.ndarray | None:
+    """Levenberg-Marquardt on the tip error from ``q`` (see
+    :meth:`PlanarArm.inverse`); None if it stalls or runs out of iterations."""
+    lam = 1e-3 * arm.reach
+    e = p - arm.tip(q)
+    err = float(np.hypot(*e))
+    for _ in range(maxiter):
+        if err <= goal:
+            return q
+        J = arm.jacobian(q)
+        step = J.T @ np.linalg.solve(J @ J.T + lam * lam * np.eye(2), e)
+        qn = q + step
+        en = p - arm.tip(qn)
+        errn = float(np.hypot(*en))
+        if errn < err:
+            q, e, err = qn, en, errn
+            lam = max(lam / 3.0, 1e-12 * arm.reach)
+        else:
+            lam *= 10.0
+            if lam > 1e6 * arm.reach:
+                return None
+    return q if err <= goal else None
