@@ -674,3 +674,34 @@ def test_streamline_points_follow_the_closed_form_on_random_grids(case, substeps
         ref = _pollock_points(p, fc, substeps)
         assert ref.shape == p.points.shape
         np.testing.assert_allclose(p.points, ref, rtol=0, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(grid=_random_grids(), robust=st.booleans())
+def test_valid_cells_is_the_descent_and_the_streamline_of_each_cell(grid, robust):
+    """The batched, threaded walks of valid_cells against one streamline per
+    free cell (one substep), on periodic and bounded random grids, on one
+    thread and on two."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        f = rg.solve_robust(grid) if robust else rg.solve(grid, method="direct")
+    cells = np.argwhere(grid.free)
+    expect = []
+    for c in cells:
+        c = tuple(int(v) for v in c)
+        p = rg.streamline(f, c, robust=False, substeps=1)
+        expect.append(bool(has_descent(f)[c]) and p.reached)
+    for workers in (1, 2):
+        np.testing.assert_array_equal(valid_cells(f, cells, workers=workers), expect)
+
+
+def test_valid_cells_refuses_cells_outside_the_grid():
+    f = rg.solve(rg.gallery.room(6), method="direct")
+    with pytest.raises(rg.GridError, match=r"cells must lie inside the grid of shape \(6, 6\); "
+                                           r"got \(2, 6\)"):
+        valid_cells(f, [[1, 1], [2, 6]])
+    with pytest.raises(rg.ParameterError, match="workers"):
+        valid_cells(f, [[1, 1]], workers=0)
+    assert valid_cells(f, np.zeros((0, 2), dtype=int)).shape == (0,)

@@ -9,14 +9,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._validation import check_choice, check_integer
+from .._validation import check_choice, check_integer, check_workers
+from ..exceptions import GridError
 from ..grid import SOURCE
+from ..solvers._threads import thread_budget
 from ._faces import Faces, descent_faces
 from ._path import Path, check_max_cells, flat_index, start_point
 from ._robust import choose_field
 from ._status import REACHED
 from ._verdict import finish, no_path
-from ._walk import run_walk
+from ._walk import reach_many, run_walk
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..field import Field
@@ -243,6 +245,7 @@ def valid_cells(
     *,
     robust: bool | str = False,
     max_cells: int | None = None,
+    workers: int | None = None,
 ) -> np.ndarray:
     """Whether each cell is *valid*: it has a descent and its streamline
     reaches a goal (the metric of Wray et al., IROS 2016).
@@ -255,10 +258,20 @@ def valid_cells(
     robust : {False, True, "auto"}, keyword-only
         Which potential to descend (see :func:`streamline`); the default
         measures the field exactly as given.
+    max_cells : int, optional, keyword-only
+        Cap on the cells each walk crosses (see :func:`streamline`).
+    workers : int, optional, keyword-only
+        Threads that share the walks (default: every numba thread); each
+        walk is the same on any number of them.
 
     Returns
     -------
     bool ndarray, shape (M,)
+
+    Raises
+    ------
+    GridError
+        If a cell lies outside the grid.
 
     Examples
     --------
@@ -275,9 +288,13 @@ def valid_cells(
     if cells is None:
         cells = np.argwhere(fc.connected.reshape(tuple(fc.shape)))
     cells = np.asarray(cells, dtype=np.int64).reshape(-1, field.grid.ndim)
+    outside = ((cells < 0) | (cells >= np.asarray(field.grid.shape))).any(axis=1)
+    if outside.any():
+        raise GridError(f"cells must lie inside the grid of shape {field.grid.shape}; got "
+                        f"{tuple(cells[np.argmax(outside)].tolist())}")
     flat = np.ravel_multi_index(tuple(cells.T), field.grid.shape)
     ok = ((fc.vplus[:, flat] > 0) | (fc.vminus[:, flat] < 0)).any(axis=0)
     mc = check_max_cells(max_cells, field.grid.size)
-    reached = np.array([run_walk(fc, x.astype(np.float64), mc, 1, False)[0] == REACHED
-                        for x in cells], dtype=bool)
-    return ok & reached
+    with thread_budget(check_workers(workers)) as nt:
+        status = reach_many(fc, cells.astype(np.float64), mc, nt)
+    return ok & (status == REACHED)

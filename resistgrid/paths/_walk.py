@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ._faces import Faces
 from ._status import BLOCKED, FLAT, MAXSTEPS, REACHED, TRAPPED
 
-__all__ = ["run_walk", "trace", "unravel", "walk"]
+__all__ = ["reach_many", "reach_rows", "reach_rows_par", "run_walk", "trace", "unravel", "walk"]
 
 
 @njit(cache=True, nogil=True)
@@ -240,6 +240,42 @@ def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, m
     ends[0] = flat
     ends[1] = st[1]
     return st[0], pts, ends, acc[0], acc[1]
+
+
+@njit(cache=True, nogil=True)
+def reach_rows(x0s, lo, hi, out, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+               max_cells):
+    """``out[i]``: the status of :func:`trace` (one substep, nothing
+    recorded) from row ``i`` of ``x0s``, for ``lo <= i < hi``."""
+    for i in range(lo, hi):
+        st = trace(x0s[i], vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+                   max_cells, 1, False)
+        out[i] = st[0]
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def reach_rows_par(x0s, out, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+                   max_cells, chunks):
+    """:func:`reach_rows` over every row, in ``chunks`` contiguous runs, one
+    per thread."""
+    n = x0s.shape[0]
+    for k in prange(chunks):
+        reach_rows(x0s, n * k // chunks, n * (k + 1) // chunks, out, vplus, vminus, shape,
+                   strides, periodic, spacing, goal, blocked, max_cells)
+
+
+def reach_many(fc: Faces, x0s: np.ndarray, max_cells: int, workers: int) -> np.ndarray:
+    """The walk's status from each row of ``x0s`` (float64, ``(M, ndim)``),
+    on ``workers`` threads (the serial kernel on one: no parallel region)."""
+    out = np.empty(x0s.shape[0], dtype=np.int64)
+    args = (fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
+            fc.blocked, max_cells)
+    chunks = min(workers, x0s.shape[0])
+    if chunks > 1:
+        reach_rows_par(x0s, out, *args, chunks)
+    else:
+        reach_rows(x0s, 0, x0s.shape[0], out, *args)
+    return out
 
 
 @njit(cache=True, nogil=True)
