@@ -705,3 +705,17 @@ def test_valid_cells_refuses_cells_outside_the_grid():
     with pytest.raises(rg.ParameterError, match="workers"):
         valid_cells(f, [[1, 1]], workers=0)
     assert valid_cells(f, np.zeros((0, 2), dtype=int)).shape == (0,)
+
+
+def test_valid_cells_in_batches_with_a_progress_bar(monkeypatch, capsys):
+    """Batches of starts (a step of the bar each) give the same answer as one."""
+    import resistgrid.paths._streamline as sl
+
+    f = rg.solve_robust(rg.gallery.boxes((40, 40)))
+    cells = np.argwhere(rg.paths.goal_connected(f.network))
+    whole = valid_cells(f, cells, progress=False)
+    assert whole.all() and capsys.readouterr().err == ""
+    monkeypatch.setattr(sl, "VALID_BATCH", 97)
+    np.testing.assert_array_equal(valid_cells(f, cells, progress=True), whole)
+    err = capsys.readouterr().err
+    assert "valid cells" in err and f"/{len(cells)}" in err  # the bar, over every start

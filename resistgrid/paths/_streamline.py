@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections import deque
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -23,7 +24,7 @@ from ._walk import reach_many, run_walk
 if TYPE_CHECKING:  # pragma: no cover
     from ..field import Field
 
-__all__ = ["SOURCE_RING", "streamline", "valid_cells"]
+__all__ = ["SOURCE_RING", "VALID_BATCH", "streamline", "valid_cells"]
 
 
 def streamline(
@@ -246,6 +247,7 @@ def valid_cells(
     robust: bool | str = False,
     max_cells: int | None = None,
     workers: int | None = None,
+    progress: bool | None = None,
 ) -> np.ndarray:
     """Whether each cell is *valid*: it has a descent and its streamline
     reaches a goal (the metric of Wray et al., IROS 2016).
@@ -263,6 +265,9 @@ def valid_cells(
     workers : int, optional, keyword-only
         Threads that share the walks (default: every numba thread); each
         walk is the same on any number of them.
+    progress : bool, optional, keyword-only
+        A progress bar on stderr over the batches of :data:`VALID_BATCH`
+        starts (default: on a terminal, where there is more than one batch).
 
     Returns
     -------
@@ -295,6 +300,22 @@ def valid_cells(
     flat = np.ravel_multi_index(tuple(cells.T), field.grid.shape)
     ok = ((fc.vplus[:, flat] > 0) | (fc.vminus[:, flat] < 0)).any(axis=0)
     mc = check_max_cells(max_cells, field.grid.size)
-    with thread_budget(check_workers(workers)) as nt:
-        status = reach_many(fc, cells.astype(np.float64), mc, nt)
+    from tqdm.auto import tqdm
+
+    workers = check_workers(workers)
+    starts = cells.astype(np.float64)
+    batches = range(0, len(starts), VALID_BATCH)
+    if progress is None:
+        progress = len(batches) > 1 and sys.stderr.isatty()
+    status = np.empty(len(starts), dtype=np.int64)
+    with tqdm(total=len(starts), desc="valid cells", unit="start", disable=not progress,
+              leave=False, file=sys.stderr) as bar, thread_budget(workers) as nt:
+        for lo in batches:
+            hi = min(lo + VALID_BATCH, len(starts))
+            status[lo:hi] = reach_many(fc, starts[lo:hi], mc, nt)
+            bar.update(hi - lo)
     return ok & (status == REACHED)
+
+
+#: Starts per compiled call of :func:`valid_cells` (a step of its progress bar).
+VALID_BATCH = 1 << 16
