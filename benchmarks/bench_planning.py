@@ -388,7 +388,7 @@ def worlds(quick):
     return out
 
 
-def world_row(name, grid, *, sample, rng):
+def world_row(name, grid, *, sample, rng, every=False):
     import resource
 
     with warnings.catch_warnings():
@@ -406,6 +406,10 @@ def world_row(name, grid, *, sample, rng):
     pick = conn[rng.choice(len(conn), min(sample, len(conn)), replace=False)]
     v_plain = float(valid_cells(f, pick, robust=False).mean())
     v_rob = float(valid_cells(r, pick, robust=False).mean())
+    every_cell = "-"
+    if every:  # every goal-connected cell, not a sample
+        v_all, t_all = timed(valid_cells, r, robust=False, progress=False)
+        every_cell = f"{int(v_all.sum())}/{v_all.size} in {t_all:.1f} s"
     starts = pick[:40]
     rg.streamline(r, tuple(starts[0]))
     paths, t_sl = timed(lambda: [rg.streamline(r, tuple(s)) for s in starts])
@@ -416,7 +420,7 @@ def world_row(name, grid, *, sample, rng):
             f"{t_loose:.2f}",
             f"{t_r:.2f} ({r.info['factorization']}, {r.levels})", f"{t_r / t_plain:.1f}",
             f"{t_r / t_loose:.1f}",
-            f"{v_rob:.3f}", f"{r.log10_u[fin].min():.0f}",
+            f"{v_rob:.3f}", every_cell, f"{r.log10_u[fin].min():.0f}",
             f"{sum(p.reached for p in paths)}/{len(paths)}", f"{t_sl:.2f}", f"{rss:.1f}"]
 
 
@@ -424,7 +428,8 @@ def part_worlds(args, rng):
     rg.solve_robust(rg.gallery.rooms((12,) * 3, room=4))  # numba's kernels loaded
     rows = []
     for name, make in progress(worlds(args.quick), desc="3-D worlds"):
-        rows.append(world_row(name, make(), sample=min(args.sample, 400), rng=rng))
+        rows.append(world_row(name, make(), sample=min(args.sample, 400), rng=rng,
+                              every=args.every_cell))
         print("  ", rows[-1], file=sys.stderr, flush=True)
     print("\n### Beyond 2-D: the plain multigrid solve against the robust potential\n")
     print("plain: `rg.solve` of the Dirichlet potential, its defaults (its method and "
@@ -432,13 +437,15 @@ def part_worlds(args, rng):
           "1e-10': `method='multigrid'`, its tolerance 1e-10 and no further; robust: "
           "`rg.solve_robust` (its route and levels: multigrid levels, SuperLU's extended "
           "substitutions for the trees of corridors); valid: the share of sampled "
-          "goal-connected starts with a descent whose streamline reaches the goal; reach: "
+          "goal-connected starts with a descent whose streamline reaches the goal (with "
+          "--every-cell, also of every goal-connected cell, and the time of that check); reach: "
           "40 streamlines of the robust field and their time; peak memory of the process "
           "so far (GiB). The three solves are timed twice, interleaved, and the better of "
           "each kept.\n")
     print(table(["world", "connected cells", "plain (s)", "plain valid", "plain at 1e-10 (s)",
                  "robust (s)", "robust/plain", "robust / plain at 1e-10", "robust valid",
-                 "min log10 u", "reach", "40 streamlines (s)", "peak GiB"], rows))
+                 "every connected cell valid", "min log10 u", "reach", "40 streamlines (s)",
+                 "peak GiB"], rows))
 
 
 def main(argv=None):
@@ -450,6 +457,8 @@ def main(argv=None):
                     help="scenarios per map of more than 100k cells")
     ap.add_argument("--sample", type=int, default=2000,
                     help="starts per map for the valid-cell fraction (all if fewer cells)")
+    ap.add_argument("--every-cell", action="store_true",
+                    help="worlds: check every goal-connected cell of the robust field too")
     ap.add_argument("--parts", default="speed,precision,scenarios,clearance,normals,worlds")
     args = ap.parse_args(argv)
     if not MAPS.is_dir():
