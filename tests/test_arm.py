@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from scipy.ndimage import label as nd_label
 
@@ -117,6 +117,16 @@ def test_angles_and_cells_are_inverse_and_wrap():
     np.testing.assert_allclose(angles_to_index(q + 2 * np.pi, n), idx, atol=1e-9)
     assert np.all((wrap_angle(np.linspace(-10, 10, 101)) >= -np.pi)
                   & (wrap_angle(np.linspace(-10, 10, 101)) < np.pi))
+
+
+@given(st.floats(-1e6, 1e6))
+@example(float(np.nextafter(-np.pi, -4.0)))  # (t + pi) % 2 pi rounded up to 2 pi itself
+@example(float(-3 * np.pi))
+def test_wrap_angle_stays_in_the_half_open_turn(t):
+    w = float(wrap_angle(t))
+    assert -np.pi <= w < np.pi
+    assert abs(np.sin(w) - np.sin(t)) < 1e-9 * max(1.0, abs(t)) and \
+        abs(np.cos(w) - np.cos(t)) < 1e-9 * max(1.0, abs(t))
 
 
 # -- exact geometry against sampling ---------------------------------------------------

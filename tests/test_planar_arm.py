@@ -9,7 +9,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 import resistgrid as rg
@@ -318,6 +318,7 @@ def test_the_tip_never_leaves_the_reach(lengths, base, data):
 @given(lengths=st.lists(st.floats(0.05, 5.0), min_size=1, max_size=8),
        base=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
        where=st.floats(0.0, 1.0), angle=st.floats(-math.pi, math.pi))
+@example(lengths=[1.0, 2.0], base=(0.0, 0.0), where=0.0, angle=1.15)  # folded: theta_2 = -pi
 def test_inverse_kinematics_reaches_every_point_of_the_annulus(lengths, base, where, angle):
     """Targets anywhere between the inner and the outer rim (both rims included)
     of arms of 1-8 links: the tip lands within the tolerance."""

@@ -26,7 +26,9 @@ def wrap_angle(theta: npt.ArrayLike) -> np.ndarray:
     [-3.141593, -3.141593, -1.570796]
     """
     t = np.asarray(theta, dtype=np.float64)
-    return (t + np.pi) % TWO_PI - np.pi
+    r = (t + np.pi) % TWO_PI - np.pi
+    # just below -pi, (t + pi) % 2 pi rounds up to 2 pi itself: that is -pi
+    return r - TWO_PI * (r >= np.pi)
 
 
 def angles_to_index(q: npt.ArrayLike, n: int | Sequence[int]) -> np.ndarray:
