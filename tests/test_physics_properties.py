@@ -461,9 +461,23 @@ def test_symmetric_problem_has_symmetric_solution():
 
 
 # -- every solver against the direct solve ------------------------------------------
+_ZERO_RHS = [  # every node that feeds the unknowns at 0 V, but a wall rail at 3.3 V that
+    # touches none of them: b is exactly 0 (its rounding once made the multigrid chase noise)
+    Problem(grid=rg.Grid(np.array([0, 0, 2, 0, 2], dtype=np.int8), periodic=(True,),
+                         conductance=(np.array([1.94, 0.61, 0.41, 0.65, 1.03]),)),
+            bc="dirichlet", wall="fixed", high=3.3, low=0.0),
+    Problem(grid=rg.Grid(np.pad(np.zeros((3, 4), dtype=np.int8), 1, constant_values=rg.GOAL),
+                         conductance=[np.linspace(0.5, 2.0, 24).reshape(4, 6),
+                                      np.linspace(2.0, 0.3, 25).reshape(5, 5)]),
+            bc="dirichlet", wall="fixed", high=3.3, low=0.0),
+]
+
+
 @pytest.mark.parametrize("method", ITERATIVE)
 @settings(max_examples=25)
 @given(p=problems(max_cells=48, max_side=6))
+@example(p=_ZERO_RHS[0])
+@example(p=_ZERO_RHS[1])
 def test_iterative_solvers_match_direct(method, p):
     tol = 1e-12
     ref = p.solve().phi

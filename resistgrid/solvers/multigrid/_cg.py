@@ -148,7 +148,7 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
         # every node that feeds the unknowns at 0 V: b is 0 and so is the potential,
         # exactly (A is SPD); b + shift * leak would be rounding noise, no scale
         zero_rails = (not np.any(net.v_fixed[net.fixed])
-                      and (net.wall == "open" or net.v_wall == 0))
+                      and (net.wall == "open" or net.v_wall == 0 or not _wall_feeds(net)))
         if bphi_norm == 0 or zero_rails:
             phi = np.full(net.shape, shift)  # floating cells at the high rail, as below
             phi[net.unknown] = 0.0
@@ -248,6 +248,18 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
     if window is not None:
         info["window_solves"] = local
     return phi, info
+
+
+def _wall_feeds(net: Network) -> bool:
+    """Whether a conducting wall edge reaches an unknown (a grid periodic
+    along every axis, or one whose border cells are all fixed, has none)."""
+    for a, pair in enumerate(net.g_wall):
+        if pair is None:
+            continue
+        for face, gw in zip((0, -1), pair):
+            if ((gw > 0) & np.take(net.unknown, [face], axis=a)).any():
+                return True
+    return False
 
 
 def _solve_window(net: Network, x0: np.ndarray, window, *, tol, floor, workers, norm):
