@@ -461,8 +461,9 @@ def test_symmetric_problem_has_symmetric_solution():
 
 
 # -- every solver against the direct solve ------------------------------------------
-_ZERO_RHS = [  # every node that feeds the unknowns at 0 V, but a wall rail at 3.3 V that
-    # touches none of them: b is exactly 0 (its rounding once made the multigrid chase noise)
+_ZERO_RHS = [  # every node that feeds the unknowns at 0 V, but a wall rail or an obstacle
+    # at another voltage that touches none of them: b is exactly 0 (its rounding once made
+    # the multigrid chase noise)
     Problem(grid=rg.Grid(np.array([0, 0, 2, 0, 2], dtype=np.int8), periodic=(True,),
                          conductance=(np.array([1.94, 0.61, 0.41, 0.65, 1.03]),)),
             bc="dirichlet", wall="fixed", high=3.3, low=0.0),
@@ -470,6 +471,9 @@ _ZERO_RHS = [  # every node that feeds the unknowns at 0 V, but a wall rail at 3
                          conductance=[np.linspace(0.5, 2.0, 24).reshape(4, 6),
                                       np.linspace(2.0, 0.3, 25).reshape(5, 5)]),
             bc="dirichlet", wall="fixed", high=3.3, low=0.0),
+    Problem(grid=rg.Grid(np.array([[[0, 2], [1, 0], [2, 0]]], dtype=np.int8),
+                         periodic=(True, True, True), spacing=(1.0, 2.0, 1.0), conductance=0.001),
+            bc="neumann", wall="fixed", high=0.001, low=0.0),
 ]
 
 
@@ -478,6 +482,7 @@ _ZERO_RHS = [  # every node that feeds the unknowns at 0 V, but a wall rail at 3
 @given(p=problems(max_cells=48, max_side=6))
 @example(p=_ZERO_RHS[0])
 @example(p=_ZERO_RHS[1])
+@example(p=_ZERO_RHS[2])
 def test_iterative_solvers_match_direct(method, p):
     tol = 1e-12
     ref = p.solve().phi

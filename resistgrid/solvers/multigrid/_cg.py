@@ -128,6 +128,11 @@ WINDOW_TOL_SHARE = 0.3
 WINDOW_MAXITER = 25
 
 
+#: ``b + shift * leak`` at most this many ulps of ``shift * leak`` may be
+#: rounding only (a few terms per cell, each rounded once).
+_CANCELLED = 64 * np.finfo(np.float64).eps
+
+
 def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
            norm: float | None = None, warn: bool = True) -> tuple[np.ndarray, dict]:
     """:func:`solve_multigrid` on exactly ``workers`` threads.  ``norm``, if
@@ -145,11 +150,11 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
     q += b
     if norm is None:
         bphi_norm = float(np.linalg.norm(q))
-        # every node that feeds the unknowns at 0 V: b is 0 and so is the potential,
-        # exactly (A is SPD); b + shift * leak would be rounding noise, no scale
-        zero_rails = (not np.any(net.v_fixed[net.fixed])
-                      and (net.wall == "open" or net.v_wall == 0 or not _wall_feeds(net)))
-        if bphi_norm == 0 or zero_rails:
+        if bphi_norm <= _CANCELLED * abs(shift) * float(np.linalg.norm(leak)):
+            # b + shift * leak is rounding noise where every node that feeds the
+            # unknowns is at 0 V: the network's own b (the reduced system's) is exact
+            bphi_norm = float(np.linalg.norm(net.connectivity.inj[net.unknown.ravel()]))
+        if bphi_norm == 0:  # then the potential is 0 exactly (A is SPD)
             phi = np.full(net.shape, shift)  # floating cells at the high rail, as below
             phi[net.unknown] = 0.0
             np.copyto(phi, net.v_fixed, where=net.fixed)
@@ -248,18 +253,6 @@ def _solve(net: Network, *, tol, maxiter, x0, floor, workers: int, window=None,
     if window is not None:
         info["window_solves"] = local
     return phi, info
-
-
-def _wall_feeds(net: Network) -> bool:
-    """Whether a conducting wall edge reaches an unknown (a grid periodic
-    along every axis, or one whose border cells are all fixed, has none)."""
-    for a, pair in enumerate(net.g_wall):
-        if pair is None:
-            continue
-        for face, gw in zip((0, -1), pair):
-            if ((gw > 0) & np.take(net.unknown, [face], axis=a)).any():
-                return True
-    return False
 
 
 def _solve_window(net: Network, x0: np.ndarray, window, *, tol, floor, workers, norm):
