@@ -347,7 +347,7 @@ def part_speed(args, rng):
         for _ in range(3):  # interleaved, the best of three each
             paths, dt = timed(lambda r=r, starts=starts: [rg.streamline(r, s) for s in starts])
             calls = min(calls, dt)
-            _, dt = timed(lambda fc=fc, points=points: [run_walk(fc, x, 10**9, 4, True)
+            _, dt = timed(lambda fc=fc, points=points: [run_walk(fc, x, 10**9, 4)
                                                         for x in points])
             kernel = min(kernel, dt)
         cells = sum(len(p.cells) for p in paths)

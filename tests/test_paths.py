@@ -577,10 +577,10 @@ def _pollock_points(path, fc, substeps):
     Each cell starts from the path's own point on its entry face, so the
     rounding of one cell does not carry into the next."""
     shape = tuple(int(n) for n in fc.shape)
+    h2 = np.asarray(fc.spacing) ** 2
     out = [np.asarray(path.points[0], dtype=np.float64)]
     for j, c in enumerate(path.cells[:-1]):
         flat = np.ravel_multi_index(tuple(c), shape)
-        h2 = np.asarray(fc.spacing) ** 2
         lo = fc.vminus[:, flat] / h2
         hi = fc.vplus[:, flat] / h2
         s = path.points[j * substeps] - c

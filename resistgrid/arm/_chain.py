@@ -14,7 +14,7 @@ import numpy as np
 from .._validation import check_positive
 from ..exceptions import ParameterError
 
-__all__ = ["chain_joints", "check_base", "check_lengths"]
+__all__ = ["chain_joints", "check_base", "check_lengths", "check_point"]
 
 
 def check_lengths(lengths) -> tuple[float, ...]:
@@ -29,15 +29,20 @@ def check_lengths(lengths) -> tuple[float, ...]:
     return tuple(check_positive(f"lengths[{i}]", v) for i, v in enumerate(vals))
 
 
-def check_base(base) -> tuple[float, float]:
-    """The workspace position of joint 0: a finite point ``(x, y)`` (m)."""
+def check_point(name: str, point) -> tuple[float, float]:
+    """A finite workspace point ``(x, y)`` (m)."""
     try:
-        b = tuple(float(x) for x in base)
+        b = tuple(float(x) for x in point)
     except (TypeError, ValueError):
         b = ()
     if len(b) != 2 or not np.isfinite(b).all():
-        raise ParameterError(f"base must be a finite workspace point (x, y); got {base!r}")
+        raise ParameterError(f"{name} must be a finite workspace point (x, y); got {point!r}")
     return b
+
+
+def check_base(base) -> tuple[float, float]:
+    """The workspace position of joint 0: a finite point ``(x, y)`` (m)."""
+    return check_point("base", base)
 
 
 def chain_joints(base: Sequence[float], lengths: Sequence[float], q: np.ndarray) -> np.ndarray:

@@ -118,9 +118,7 @@ class TwoLinkArm(PlanarArm):
         [1.570796, -1.570796]
         """
         if elbow is None and q0 is not None:
-            q0 = self._q(q0)
-            if q0.shape != (2,) or not np.isfinite(q0).all():
-                raise ParameterError(f"q0 must be 2 finite angles (rad); got {q0.tolist()!r}")
+            q0 = self._q0(q0)
             both = np.stack([self.inverse(point, elbow=e) for e in ("up", "down")])
             gap = np.abs(wrap_angle(both - q0)).sum(axis=1)
             return both[int(np.argmin(gap))]

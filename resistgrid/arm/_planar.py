@@ -19,7 +19,7 @@ from .._validation import check_integer, check_positive
 from ..exceptions import ParameterError, SolverError
 from ..grid import Grid
 from ._angles import wrap_angle
-from ._chain import chain_joints, check_base, check_lengths
+from ._chain import chain_joints, check_base, check_lengths, check_point
 from ._cspace import cell_configurations, cspace_grid
 from ._geometry import check_margin, check_rects, segment_rect_distance, segments_hit_rects
 
@@ -117,6 +117,14 @@ class PlanarArm:
     def reach(self) -> float:
         """Largest distance of the tip from the base, the sum of the lengths."""
         return math.fsum(self.lengths)
+
+    def _q0(self, q0) -> np.ndarray:
+        """One configuration of finite angles, the start of :meth:`inverse`."""
+        q0 = self._q(q0)
+        if q0.shape != (self.n_joints,) or not np.isfinite(q0).all():
+            raise ParameterError(f"q0 must be {self.n_joints} finite angles (rad); got "
+                                 f"{q0.tolist()!r}")
+        return q0
 
     def _q(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=np.float64)
@@ -270,7 +278,7 @@ class PlanarArm:
         >>> bool(np.abs(q_near - q).max() < 0.2)
         True
         """
-        target = _check_point(point)
+        target = check_point("point", point)
         tol = check_positive("tol", tol)
         maxiter = check_integer("maxiter", maxiter, minimum=1)
         n = self.n_joints
@@ -289,9 +297,7 @@ class PlanarArm:
             aim = float(np.angle(np.exp(1j * np.cumsum(q0)) @ np.asarray(self.lengths)))
             q0[0] = math.atan2(target[1] - self.base[1], target[0] - self.base[0]) - aim
         else:
-            q0 = self._q(q0)
-            if q0.shape != (n,) or not np.isfinite(q0).all():
-                raise ParameterError(f"q0 must be {n} finite angles (rad); got {q0.tolist()!r}")
+            q0 = self._q0(q0)
         rng = np.random.default_rng(0)
         starts = [np.asarray(q0, dtype=np.float64)] + [rng.uniform(-np.pi, np.pi, n)
                                                         for _ in range(8)]
@@ -428,17 +434,6 @@ class PlanarArm:
         """
         return cspace_grid(self, obstacles, goal, resolution=resolution,
                            singular_sources=singular_sources, margin=margin)
-
-
-def _check_point(point) -> tuple[float, float]:
-    """A finite workspace point ``(x, y)``."""
-    try:
-        x, y = (float(v) for v in np.asarray(point, dtype=np.float64).reshape(-1))
-    except (TypeError, ValueError):
-        raise ParameterError(f"point must be a finite (x, y) in metres; got {point!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ParameterError(f"point must be a finite (x, y) in metres; got {point!r}")
-    return x, y
 
 
 def _boundary_configuration(arm: PlanarArm, target, d: float, tol: float):

@@ -132,7 +132,7 @@ def streamline(
     if grid.labels[cell] == SOURCE and np.array_equal(x0, centre):
         best = None
         for x in _source_exits(used, fc, cell, grid):
-            run = run_walk(fc, x, mc, int(substeps), True)
+            run = run_walk(fc, x, mc, int(substeps))
             lead = x - centre
             if lead.any():  # the straight start from the source's centre
                 run = (run[0], np.vstack([centre, run[1]]), run[2],
@@ -143,7 +143,7 @@ def streamline(
                 best = (key, run)
         status, pts, cells, length, wlength = best[1]
     else:
-        status, pts, cells, length, wlength = run_walk(fc, x0, mc, int(substeps), True)
+        status, pts, cells, length, wlength = run_walk(fc, x0, mc, int(substeps))
     return finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
 
 
@@ -288,6 +288,8 @@ def valid_cells(
     >>> float(rg.paths.valid_cells(f, robust=True).mean())
     1.0
     """
+    from tqdm.auto import tqdm
+
     used = choose_field(field, robust)
     fc = descent_faces(used)
     if cells is None:
@@ -300,8 +302,6 @@ def valid_cells(
     flat = np.ravel_multi_index(tuple(cells.T), field.grid.shape)
     ok = ((fc.vplus[:, flat] > 0) | (fc.vminus[:, flat] < 0)).any(axis=0)
     mc = check_max_cells(max_cells, field.grid.size)
-    from tqdm.auto import tqdm
-
     workers = check_workers(workers)
     starts = cells.astype(np.float64)
     batches = range(0, len(starts), VALID_BATCH)

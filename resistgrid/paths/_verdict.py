@@ -111,7 +111,7 @@ def finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlengt
         st, goal, msg = "reached", tuple(cells[-1].tolist()), ""
     else:
         st, goal = "stalled", None
-        where = tuple(int(v) for v in cells[-1])
+        where = tuple(cells[-1].tolist())
         if status == TRAPPED and _only_rounding(used, fc, int(cells_flat[-1])):
             status = FLAT  # a "minimum" made by rounding only: the potential is flat
         msg = f"stopped at cell {where}: {REASONS.get(status, 'unknown')}"

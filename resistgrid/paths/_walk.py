@@ -289,13 +289,12 @@ def unravel(flat, strides, shape):
     return out
 
 
-def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int, record: bool):
-    """Run the walk kernel from point ``x0`` (:func:`trace`).
+def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int):
+    """Run the walk kernel from point ``x0`` (:func:`trace`), recording it.
 
-    Returns (status, points, flat cells, length, world length); without
-    ``record``, points is None and the cells are the first and the last.
+    Returns (status, points, flat cells, length, world length).
     """
     status, pts, cells, length, wlength = trace(
         x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
-        fc.blocked, max_cells, substeps, record)
-    return int(status), pts if record else None, cells, float(length), float(wlength)
+        fc.blocked, max_cells, substeps, True)
+    return int(status), pts, cells, float(length), float(wlength)
