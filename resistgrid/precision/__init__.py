@@ -19,11 +19,19 @@ factors of open 3-D space would not fit.
 
 from __future__ import annotations
 
+from ._decay import SHALLOW_DECADES, SHALLOW_SHARE, decay_depth, shallow_share
 from ._field import RobustField
 from ._levels import DEFAULT_THRESHOLD, level_scheme
 from ._multigrid import MG_THRESHOLD, multigrid_levels
-from ._solve import FACTORIZATIONS, MG_TORTUOSITY, ND_DEPTH_LIMIT, SCHEMES, solve_robust
+from ._solve import (
+                     FACTORIZATIONS,
+                     MG_SHALLOW_MIN,
+                     MG_TORTUOSITY,
+                     ND_DEPTH_LIMIT,
+                     SCHEMES,
+                     solve_robust,
+)
 
-__all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "MG_THRESHOLD", "MG_TORTUOSITY",
-           "ND_DEPTH_LIMIT", "SCHEMES", "RobustField", "level_scheme", "multigrid_levels",
-           "solve_robust"]
+__all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "MG_SHALLOW_MIN", "MG_THRESHOLD", "MG_TORTUOSITY",
+           "ND_DEPTH_LIMIT", "SCHEMES", "SHALLOW_DECADES", "SHALLOW_SHARE", "RobustField",
+           "decay_depth", "level_scheme", "multigrid_levels", "shallow_share", "solve_robust"]

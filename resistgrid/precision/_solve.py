@@ -13,13 +13,14 @@ from ..grid import GOAL, Grid
 from ..network import BCS, WALLS, Network, build_network
 from ..solvers._direct import cached_factorization
 from ..solvers.nested_dissection import goal_depth, goal_depth_nd, solve_network_nd
+from ._decay import SHALLOW_SHARE, shallow_share
 from ._extended import extended_lu_solve
 from ._field import RobustField, goal_conductance
 from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
 from ._multigrid import multigrid_levels
 
-__all__ = ["FACTORIZATIONS", "MG_MIN_DEGREE", "MG_TORTUOSITY", "ND_DEPTH_LIMIT", "SCHEMES",
-           "corridors", "mean_degree", "seed_cells", "solve_robust"]
+__all__ = ["FACTORIZATIONS", "MG_MIN_DEGREE", "MG_SHALLOW_MIN", "MG_TORTUOSITY", "ND_DEPTH_LIMIT",
+           "SCHEMES", "corridors", "mean_degree", "seed_cells", "solve_robust"]
 
 #: The ways :func:`solve_robust` reaches below float64's range.
 SCHEMES = ("extended", "levels")
@@ -42,6 +43,15 @@ ND_DEPTH_LIMIT = 2000
 #: such a grid cheaply.
 MG_TORTUOSITY = 4
 MG_MIN_DEGREE = 3.0
+
+#: ``factorization="auto"`` on a 2-D grid of at least this many unknowns
+#: takes the multigrid levels instead of the nested dissection where the
+#: geometric estimate of the depth (:func:`resistgrid.precision.shallow_share`)
+#: puts :data:`~resistgrid.precision.SHALLOW_SHARE` of the goal-connected
+#: cells within one level's reach: one multigrid solve, linear in the cells,
+#: then SuperLU on the few cells left, against the dissection's
+#: :math:`O(n^{3/2})`.  On smaller grids the dissection is as fast.
+MG_SHALLOW_MIN = 65536
 
 
 def mean_degree(net: Network) -> float:
@@ -121,7 +131,11 @@ def solve_robust(
         worlds and configuration spaces whose open space makes SuperLU's
         factors large.  ``"auto"``: on 2-D grids the nested dissection where
         it applies and every goal-connected cell is at most
-        :data:`ND_DEPTH_LIMIT` steps from a goal, SuperLU otherwise; on grids
+        :data:`ND_DEPTH_LIMIT` steps from a goal, SuperLU otherwise, except
+        that a grid of :data:`MG_SHALLOW_MIN` unknowns or more whose depth
+        one multigrid level almost wholly covers (by a geometric estimate,
+        :func:`~resistgrid.precision.shallow_share`; with the default
+        ``scheme``) takes the multigrid levels; on grids
         of three or more axes the multigrid levels, unless the grid is a
         grid of corridors (:data:`MG_TORTUOSITY`, :data:`MG_MIN_DEGREE`),
         then SuperLU.  Where
@@ -207,7 +221,8 @@ def solve_robust(
     used = "none"
     mg = None
     if nu:
-        bu = goal_conductance(net)[unk]
+        goal_g = goal_conductance(net)
+        bu = goal_g[unk]
         conn = goal_connected(net).ravel()[unk]
         flat = net.ndim == 2 and not any(net.periodic)
         use_mg = factorization == "multigrid" or (
@@ -217,8 +232,16 @@ def solve_robust(
             raise ParameterError("factorization='nested-dissection' needs a 2-D grid without "
                             f"periodic axes; got shape {net.shape} with periodic={net.periodic}")
         if factorization == "auto":
-            use_nd = net.cache.lu is None and flat and goal_depth(
-                net.unknown, seed_cells(net, bu)) <= ND_DEPTH_LIMIT
+            seeds = seed_cells(net, bu)
+            use_nd = net.cache.lu is None and flat
+            if use_nd and scheme == "extended" and nu >= MG_SHALLOW_MIN:
+                # one search gives the depth in steps and the estimate
+                share, far = shallow_share(net, seeds, goal_g=goal_g)
+                use_nd = far <= ND_DEPTH_LIMIT
+                if use_nd and share >= SHALLOW_SHARE:
+                    use_nd, use_mg = False, True
+            elif use_nd:
+                use_nd = goal_depth(net.unknown, seeds) <= ND_DEPTH_LIMIT
         else:
             use_nd = factorization == "nested-dissection"
         # the multigrid levels assemble no matrix of the whole grid

@@ -1,0 +1,189 @@
+"""A cheap estimate of how deep :math:`\\ln u` falls, cell by cell, from the
+geometry alone: what ``factorization="auto"`` reads to tell a grid that one
+multigrid level resolves almost whole from one that needs a direct solve."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..network import Network
+from ..solvers._jit import JIT
+from ._field import goal_conductance
+
+__all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_share"]
+
+#: A cell counts as shallow where the estimate puts ``u`` above
+#: ``10**-SHALLOW_DECADES`` (the estimate overstates the depth by 1.2-1.5x on
+#: the shared maps, and a multigrid level accepts the cells above 1e-12).
+SHALLOW_DECADES = 16.0
+#: The share of the goal-connected cells that must be shallow before
+#: ``factorization="auto"`` takes the multigrid levels on a 2-D grid.
+SHALLOW_SHARE = 0.9
+
+
+@njit(**JIT)
+def _clearance(sinks, shape):  # pragma: no cover - compiled
+    """1 + the city-block distance to the nearest ``sinks`` cell, in the
+    cells' flat C order: one forward and one backward pass along each axis
+    (the metric is a sum over axes); periodic axes do not wrap."""
+    size = sinks.size
+    d = np.empty(size, np.int32)
+    far = min(size + 1, 2**31 - 2)
+    for c in range(size):
+        d[c] = 1 if sinks[c] else far
+    inner = size
+    for a in range(shape.size):
+        n = shape[a]
+        inner //= n
+        for o in range(size // (n * inner)):
+            base = o * n * inner
+            for i in range(1, n):
+                row = base + i * inner
+                for k in range(row, row + inner):
+                    d[k] = min(d[k], d[k - inner] + 1)
+            for i in range(n - 2, -1, -1):
+                row = base + i * inner
+                for k in range(row, row + inner):
+                    d[k] = min(d[k], d[k + inner] + 1)
+    return d
+
+
+@njit(**JIT)
+def _decay_depth(unk, seeds, rate, shape, periodic, deep):  # pragma: no cover - compiled
+    """The estimate at every cell (``rate``: half the decay a step, at
+    every cell); the number of cells reached, of those above ``deep``, and
+    the most steps from a seed to a reached cell."""
+    size = unk.size
+    nd = shape.size
+    strides = np.ones(nd, np.int64)
+    for a in range(nd - 2, -1, -1):
+        strides[a] = strides[a + 1] * shape[a + 1]
+    queue = np.empty(size, np.int64)
+    hops = np.full(size, -1, np.int64)
+    depth = np.full(size, np.inf)
+    n = 0
+    for c in range(size):
+        if unk[c] and seeds[c]:
+            hops[c] = 0
+            depth[c] = rate[c]
+            queue[n] = c
+            n += 1
+    # breadth-first: a cell's depth is the cheapest over its neighbours one
+    # step nearer the seeds, final once its layer is reached
+    head = 0
+    over = 0
+    while head < n:
+        c = queue[head]
+        head += 1
+        if depth[c] > deep:
+            over += 1
+        r = c
+        rc = rate[c]
+        for a in range(nd):
+            if a + 1 < nd:
+                i = r // strides[a]
+                r -= i * strides[a]
+            else:
+                i = r
+            for side in range(2):
+                if side == 0:
+                    if i > 0:
+                        e = c - strides[a]
+                    elif periodic[a]:
+                        e = c + (shape[a] - 1) * strides[a]
+                    else:
+                        continue
+                elif i + 1 < shape[a]:
+                    e = c + strides[a]
+                elif periodic[a]:
+                    e = c - i * strides[a]
+                else:
+                    continue
+                if not unk[e]:
+                    continue
+                d = depth[c] + rc + rate[e]
+                if hops[e] < 0:
+                    hops[e] = hops[c] + 1
+                    depth[e] = d
+                    queue[n] = e
+                    n += 1
+                elif hops[e] == hops[c] + 1 and d < depth[e]:
+                    depth[e] = d
+    far = hops[queue[n - 1]] if n else -1
+    return depth, n, over, far
+
+
+def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:
+    """The unknowns with a conducting edge to a node held at 0 V in the
+    hitting-probability network (a fixed node other than a goal, or the
+    wall rail where it is fixed), as a grid mask.  ``goal_g``: the cells'
+    conductance into goals (:func:`goal_conductance`), if already known."""
+    gsum = net.connectivity.gsum
+    leak = gsum - (goal_conductance(net) if goal_g is None else goal_g.ravel())
+    return (net.unknown.ravel() & (leak > 1e-9 * gsum)).reshape(net.shape)
+
+
+def _run(net, seeds, goal_g, deep):
+    shape = np.asarray(net.shape, np.int64)
+    clear = _clearance(leaking_cells(net, goal_g=goal_g).ravel(), shape)
+    rate = (np.pi / 4.0) / clear
+    rate[clear > clear.size] = 0.0        # no leaking cell at all: u = 1
+    return _decay_depth(np.ascontiguousarray(net.unknown, dtype=bool).ravel(),
+                        np.ascontiguousarray(seeds, dtype=bool).ravel(), rate, shape,
+                        np.asarray(net.periodic, bool), float(deep))
+
+
+def decay_depth(net: Network, seeds: np.ndarray, *,
+                goal_g: np.ndarray | None = None) -> np.ndarray:
+    """An estimate of :math:`-\\ln u` at every unknown reached from ``seeds``
+    (a grid mask of the unknowns next to a goal) through unknowns; ``inf``
+    elsewhere.  ``goal_g`` as for :func:`leaking_cells`.
+
+    Notes
+    -----
+    Between two absorbing walls a distance :math:`W` apart, the hitting
+    probability of a far goal decays like :math:`e^{-\\pi x / W}` along the
+    channel (its cross-section's lowest mode).  A cell whose nearest leaking
+    cell (:func:`leaking_cells`) is :math:`c - 1` steps away in the
+    city-block metric lies in a channel about :math:`2c` cells wide, so the
+    estimate sums :math:`\\pi / (2c)` along a path from a seed (half of it at
+    either end of every step): the cheapest path whose every step leads one
+    breadth-first layer further from the seeds.  On the shared maps it
+    overstates the deepest :math:`-\\ln u` by 1.2 to 2 times and the share of
+    the cells above :math:`10^{-16}` tracks the share above :math:`10^{-12}`.
+    Without a leaking cell :math:`u = 1` and the estimate is 0.  Two raster
+    passes and one breadth-first search: linear in the cells.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.corridor(30))      # a 1-cell corridor
+    >>> seeds = goal_conductance(net).reshape(net.shape) > 0
+    >>> d = decay_depth(net, seeds)
+    >>> round(float(d[1, 30] - d[1, 29]), 3)   # pi / 2 a cell (exact: ln(2 + sqrt 3) = 1.317)
+    1.571
+    """
+    return _run(net, seeds, goal_g, np.inf)[0].reshape(net.shape)
+
+
+def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_DECADES,
+                  goal_g: np.ndarray | None = None) -> tuple[float, int]:
+    """The share of the unknowns reached from ``seeds`` whose estimated
+    :math:`u` (:func:`decay_depth`) stays above ``10**-decades`` (1 where
+    none is reached), and the most steps from a seed to one of them (-1
+    where none; as :func:`~resistgrid.solvers.nested_dissection.goal_depth_nd`).
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.corridor(60))
+    >>> seeds = goal_conductance(net).reshape(net.shape) > 0
+    >>> share, far = shallow_share(net, seeds)
+    >>> round(share * 59), far          # of its 59 unknowns, 23 within 1e-16
+    (23, 58)
+    """
+    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0))
+    return (1.0 if reached == 0 else 1.0 - over / reached), int(far)
