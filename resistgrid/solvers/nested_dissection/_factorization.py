@@ -136,7 +136,7 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     np.cumsum(nint * fsize, out=r_ptr[1:])
     u_most = max(float((nb[depth == d] ** 2).sum()) for d in range(int(depth.max()) + 1))
     check_memory("a nested-dissection factorisation",
-                 8.0 * (r_ptr[-1] + 2 * u_most + 6 * float((fsize ** 2).max()) * max(workers, 1))
+                 8.0 * (r_ptr[-1] + 2 * u_most + 7 * float((fsize ** 2).max()) * max(workers, 1))
                  + 40.0 * cells.size)
     eptr, ecount, er, ec, ev, mptr, maps = front_links(
         unk, np.ascontiguousarray(diag, dtype=np.float64),
@@ -155,6 +155,8 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     u_size = max(int((nb[nodes] ** 2).sum()) for nodes in levels)
     u_bufs = (np.empty(u_size), np.empty(u_size))
     with thread_budget(workers) as nt:
+        # one workspace per thread for every level (its pages faulted once)
+        work = np.empty((max(nt, 1), 7 * int((fsize ** 2).max())))
         for lev, nodes in enumerate(levels):
             u_ptr = np.zeros(nint.size, np.int64)
             off = np.zeros(nodes.size + 1, np.int64)
@@ -169,9 +171,9 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
             args = (ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child_u, child_uptr,
                     u_out, u_ptr, r_store, r_ptr, fmax, fused, cells, b, z, delta, dptr)
             if chunks.size > 2:
-                factor_par(nodes, chunks, *args)
+                factor_par(nodes, chunks, *args, work)
             else:
-                factor_chunk(nodes, 0, nodes.size, *args)
+                factor_chunk(nodes, 0, nodes.size, *args, work[0])
             if fused:
                 scatter(nodes, ptr, cells, nint, delta, dptr, b)
             child_u, child_uptr = u_out, u_ptr

@@ -117,18 +117,19 @@ def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
 @njit(**JIT)
 def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
                  child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
-                 fused, cells, b, z, delta, dptr):
+                 fused, cells, b, z, delta, dptr, work):
     """Factor ``nodes[lo:hi]``: their pivot rows (or inverse and ``Y``) go
-    to ``r_store``, their Schur complements to ``u_out``.
+    to ``r_store``, their Schur complements to ``u_out``.  ``work``: at
+    least ``7 fmax^2`` doubles of workspace, ``fmax`` the largest front.
 
     ``fused``: also run the forward substitution of ``b`` (``z`` at the
     interior cells, the boundary contributions in ``delta``), and for large
     fronts solve for ``[Y | z]`` at once instead of forming the inverse
     (which is then not stored: the factor serves this one right-hand side)."""
-    # one workspace for the chunk (no fresh pages per front): the front,
-    # F_II, F_IB, Y, F_IB^T and two blocks of the Schur product
+    # the workspace (one per thread for the whole factorisation, so its
+    # pages are touched once): the front, F_II, F_IB, Y, F_IB^T and two
+    # blocks of the Schur product
     fm2 = fmax * fmax
-    work = np.empty(7 * fm2)
     buf, fii, fib_b = work[:fm2], work[fm2:2 * fm2], work[2 * fm2:3 * fm2]
     y_b, ft_b = work[3 * fm2:4 * fm2], work[4 * fm2:5 * fm2]
     pbuf, ybuf = work[5 * fm2:6 * fm2], work[6 * fm2:]
@@ -203,11 +204,11 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
 @njit(**PARALLEL)
 def factor_par(nodes, chunks, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps,
                child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
-               fused, cells, b, z, delta, dptr):
+               fused, cells, b, z, delta, dptr, work):
     for t in prange(chunks.size - 1):
         factor_chunk(nodes, chunks[t], chunks[t + 1], ptr, nint, kids, eptr, ecount, er, ec,
                      ev, mptr, maps, child_u, child_uptr, u_out, u_ptr, r_store, r_ptr, fmax,
-                     fused, cells, b, z, delta, dptr)
+                     fused, cells, b, z, delta, dptr, work[t])
 
 
 @njit(**JIT)
