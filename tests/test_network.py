@@ -402,3 +402,49 @@ def test_reversed_rails_do_not_warn_and_complement():
         fc = rg.solve(g, method="direct", high=0.0, low=1.0)
     f = rg.solve(g, method="direct")
     np.testing.assert_allclose(fc.phi, 1.0 - f.phi, atol=1e-13)
+
+
+class _Plain:
+    """A network seen only through what ``goal_connected`` reads generally
+    (no ``fixed``, so no shortcut through its own components)."""
+
+    def __init__(self, net):
+        self.labels, self.g, self.periodic = net.labels, net.g, net.periodic
+
+
+def _goal_conductance_reference(net):
+    """Per cell, the conductance of its pairs into goal cells: a loop over
+    every pair."""
+    out = np.zeros(net.shape)
+    goal = net.labels == rg.GOAL
+    for a in range(net.ndim):
+        n = net.shape[a]
+        for p in np.ndindex(net.g[a].shape):
+            lo = p
+            hi = p[:a] + ((p[a] + 1) % n,) + p[a + 1:]
+            g = net.g[a][p]
+            if g > 0:
+                out[lo] += g if goal[hi] else 0.0
+                out[hi] += g if goal[lo] else 0.0
+    return out.ravel()
+
+
+@given(labels=labels_1d3d, bc=st.sampled_from(["dirichlet", "neumann"]),
+       wall=st.sampled_from(["fixed", "open"]), seed=st.integers(0, 2**16),
+       periodic=st.booleans())
+def test_goal_connected_and_goal_conductance_against_slow_references(labels, bc, wall, seed,
+                                                                     periodic):
+    from resistgrid.precision._field import goal_conductance
+
+    per = (periodic,) + (False,) * (labels.ndim - 1)
+    probe = rg.Grid(labels, periodic=per)
+    rng = np.random.default_rng(seed)
+    g = rg.Grid(labels, periodic=per,
+                conductance=[rng.uniform(0.1, 3.0, probe.pair_shape(a)) for a in range(probe.ndim)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FlatFieldWarning)
+        net = rg.build_network(g, bc=bc, wall=wall)
+    fast = rg.paths.goal_connected(net)
+    np.testing.assert_array_equal(fast, rg.paths.goal_connected(_Plain(net)))
+    np.testing.assert_allclose(goal_conductance(net), _goal_conductance_reference(net),
+                               rtol=1e-15, atol=0)

@@ -165,10 +165,33 @@ def goal_connected(network) -> np.ndarray:
     """
     labels = np.asarray(network.labels)
     free = labels == FREE
-    goal = (labels == GOAL).astype(np.float64)
-    ncomp, comp = components(free, network.g, periodic=network.periodic)
-    vmax = anchors(~free, goal, network.g, periodic=network.periodic)[3]
-    comp = comp.ravel()
+    fixed = getattr(network, "fixed", None)
+    if fixed is not None and np.array_equal(~np.asarray(fixed), free):
+        # the network's own components of its non-fixed cells are those of
+        # the free cells: no second pass over the pairs
+        ncomp, comp = network.connectivity.ncomp, network.connectivity.comp
+        touch = _next_to(labels == GOAL, network.g, network.periodic)
+    else:
+        goal = (labels == GOAL).astype(np.float64)
+        ncomp, comp = components(free, network.g, periodic=network.periodic)
+        comp = comp.ravel()
+        touch = anchors(~free, goal, network.g, periodic=network.periodic)[3] == 1.0
     good = np.zeros(ncomp + 1, dtype=bool)  # the last entry: cells that are not free
-    good[comp[vmax == 1.0]] = True  # a conducting pair into a goal cell
+    good[comp[touch & free.ravel()]] = True  # a conducting pair into a goal cell
     return good[comp].reshape(labels.shape)
+
+
+def _next_to(mask: np.ndarray, conductances, periodic) -> np.ndarray:
+    """Flat: the cells with a conducting pair into a cell of ``mask``."""
+    out = np.zeros(mask.shape, dtype=bool)
+    for a, (g, per) in enumerate(zip(conductances, periodic)):
+        on = g > 0
+        if per:
+            out |= np.roll(mask, -1, axis=a) & on      # the pair to i + 1 (mod n)
+            out |= np.roll(mask & on, 1, axis=a)        # the pair from i - 1
+        else:
+            lo = tuple(slice(0, -1) if b == a else slice(None) for b in range(mask.ndim))
+            hi = tuple(slice(1, None) if b == a else slice(None) for b in range(mask.ndim))
+            out[lo] |= mask[hi] & on
+            out[hi] |= mask[lo] & on
+    return out.ravel()

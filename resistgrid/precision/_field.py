@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..connectivity._pairs import pair_indices
+from ..connectivity._pairs import axis_slice, pair_views
 from ..field import Field
 from ..grid import GOAL
 from ..network import Network
@@ -85,17 +85,20 @@ class RobustField(Field):
 
 def goal_conductance(net: Network) -> np.ndarray:
     """Per cell: the conductance of its edges into goal cells."""
-    n = net.size
-    goal = (net.labels == GOAL).ravel()
-    out = np.zeros(n)
+    goal = net.labels == GOAL
+    out = np.zeros(net.shape)
     for a in range(net.ndim):
-        lo, hi = pair_indices(net.shape, a, net.periodic[a])
-        lo, hi, ga = lo.ravel(), hi.ravel(), net.g[a].ravel()
-        m = (ga > 0) & goal[hi]
-        out += np.bincount(lo[m], weights=ga[m], minlength=n)
-        m = (ga > 0) & goal[lo]
-        out += np.bincount(hi[m], weights=ga[m], minlength=n)
-    return out
+        ga = net.g[a]
+        glo, ghi = pair_views(goal, a, net.periodic[a])
+        to_lo = np.where(ghi & (ga > 0), ga, 0.0)   # the pair's low cell, a goal above it
+        to_hi = np.where(glo & (ga > 0), ga, 0.0)
+        if net.periodic[a]:
+            out += to_lo
+            out += np.roll(to_hi, 1, axis=a)
+        else:
+            out[axis_slice(net.ndim, a, slice(0, -1))] += to_lo
+            out[axis_slice(net.ndim, a, slice(1, None))] += to_hi
+    return out.ravel()
 
 
 def relative_residual(net: Network, log_u: np.ndarray) -> float:
