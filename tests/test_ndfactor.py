@@ -213,3 +213,29 @@ def test_too_large_is_refused_before_allocating(monkeypatch):
     monkeypatch.setattr(v, "available_memory", lambda: 25 * 2**20)
     with pytest.raises(ProblemTooLargeError, match="nested-dissection factorisation"):
         rg.solve_robust(rg.gallery.room(300), factorization="nested-dissection")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 12), st.integers(1, 12),
+       st.sampled_from(["dirichlet", "neumann"]), st.sampled_from(["fixed", "open"]))
+def test_the_dissection_reads_the_matrix_diagonal_without_assembling_it(seed, h, w, bc, wall):
+    from resistgrid.solvers.nested_dissection._factorization import _diagonal
+    from resistgrid.solvers.nested_dissection._tree import column_counts
+
+    rng = np.random.default_rng(seed)
+    labels = rng.choice([rg.FREE, rg.OBSTACLE, rg.SOURCE], size=(h, w), p=[0.7, 0.25, 0.05])
+    labels[rng.integers(h), rng.integers(w)] = rg.GOAL
+    probe = rg.Grid(labels.astype(np.int8))
+    g = rg.Grid(labels.astype(np.int8), spacing=tuple(rng.uniform(0.3, 3.0, 2)),
+                conductance=[rng.lognormal(0, 1, probe.pair_shape(a)) for a in range(2)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        net = rg.build_network(g, bc=bc, wall=wall)
+    A, _ = net.reduced_system()
+    diag = np.zeros(net.shape)
+    diag[net.unknown] = A.diagonal()
+    assert np.array_equal(_diagonal(net), diag)            # bit for bit
+    colsum, rowsum_t = column_counts(net.unknown)
+    assert np.array_equal(colsum[1:], np.cumsum(net.unknown, axis=0))
+    assert np.array_equal(rowsum_t[1:], np.cumsum(net.unknown.T, axis=0))
+    assert not colsum[0].any() and not rowsum_t[0].any()

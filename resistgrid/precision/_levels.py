@@ -33,7 +33,9 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
 
     Parameters
     ----------
-    A : sparse matrix (an M-matrix)
+    A : sparse matrix (an M-matrix), or None
+        None only where ``x`` exceeds ``threshold`` at every candidate (no
+        second level).
     x : ndarray
         The first level's solution (entries of relative accuracy wherever
         they exceed ``threshold``).
@@ -66,8 +68,10 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
     rest = np.flatnonzero(candidates & ~acc)
     prev_idx, prev_val = np.flatnonzero(acc), x[acc]
     offset = 0.0
-    Acsr = A.tocsr()
+    Acsr = None
     while rest.size:
+        if Acsr is None:
+            Acsr = A.tocsr()
         rows = Acsr[rest]
         rhs = -(rows[:, prev_idx] @ prev_val)
         s = float(rhs.max()) if rhs.size else 0.0

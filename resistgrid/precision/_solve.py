@@ -244,8 +244,9 @@ def solve_robust(
                 use_nd = goal_depth(net.unknown, seeds) <= ND_DEPTH_LIMIT
         else:
             use_nd = factorization == "nested-dissection"
-        # the multigrid levels assemble no matrix of the whole grid
-        A = None if use_mg else net.reduced_system()[0]
+        # the multigrid levels and the dissection assemble no matrix of the
+        # whole grid (a first solve that reaches every cell needs none)
+        A = None if use_mg or use_nd else net.reduced_system()[0]
         if use_mg:
             mg_log_u, sizes, mg = multigrid_levels(
                 net, goal_connected(net) & net.unknown, workers=workers)
@@ -260,9 +261,13 @@ def solve_robust(
         Lr = None
         if use_mg:
             Lr = mg_log_u.ravel()[unk]
-        elif scheme == "extended" and not (x[conn] > tau).all():
-            Lr = extended_lu_solve(cached_factorization(A, net.cache, net.ndim), bu)
-            used += "+superlu" if use_nd else ""
+        else:
+            reached = bool((x[conn] > tau).all())
+            if A is None and not reached:
+                A = net.reduced_system()[0]
+            if scheme == "extended" and not reached:
+                Lr = extended_lu_solve(cached_factorization(A, net.cache, net.ndim), bu)
+                used += "+superlu" if use_nd else ""
         if Lr is None:
             # float64 reaches every connected cell (the first level of both
             # schemes is then the whole answer), the level scheme was asked

@@ -11,7 +11,7 @@ from .._threads import thread_budget
 from ._frontal import factor_chunk, factor_par, scatter
 from ._fronts import front_cells, front_links
 from ._substitute import back_substitute, boundary_offsets, forward_substitute, level_chunks
-from ._tree import dissection_tree
+from ._tree import column_counts, dissection_tree
 
 __all__ = ["NDFactor", "factor_network", "nd_factor", "nd_solve", "solve_network_nd"]
 
@@ -124,10 +124,7 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     # before any allocation: a sparse factor's size and the tree's arrays
     check_memory("a nested-dissection factorisation",
                  direct_memory_estimate(int(unk.sum()), 2) / 3 + 96.0 * h * w)
-    colsum = np.zeros((h + 1, w), np.int64)
-    np.cumsum(unk, axis=0, out=colsum[1:])
-    rowsum_t = np.zeros((w + 1, h), np.int64)
-    np.cumsum(unk.T, axis=0, out=rowsum_t[1:])
+    colsum, rowsum_t = column_counts(unk)
     y0, x0, hy, hx, axis, cut, kids, depth = dissection_tree(h, w, int(leaf), colsum, rowsum_t)
     ptr, cells, nint = front_cells(unk, y0, x0, hy, hx, axis, cut)
     fsize = np.diff(ptr)
@@ -185,18 +182,37 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     return None, x[unk.ravel()]
 
 
+def _diagonal(net) -> np.ndarray:
+    """The reduced system's diagonal at every cell of a 2-D network without
+    a periodic axis (0 off the unknowns), without assembling the matrix:
+    the conductance to fixed nodes and rails, plus the conducting pairs to
+    unknowns above, plus those below, summed as the assembly sums them (so
+    the value is the matrix's own, bit for bit)."""
+    unk = net.unknown
+    up = np.zeros(unk.shape)
+    down = np.zeros(unk.shape)
+    for a in range(2):
+        lo = (slice(0, -1), slice(None)) if a == 0 else (slice(None), slice(0, -1))
+        hi = (slice(1, None), slice(None)) if a == 0 else (slice(None), slice(1, None))
+        g = net.g[a]
+        w = np.where(unk[lo] & unk[hi] & (g > 0), g, 0.0)
+        up[lo] += w
+        down[hi] += w
+    diag = (net.connectivity.gsum.reshape(unk.shape) + up) + down
+    diag[~unk] = 0.0
+    return diag
+
+
 def _network_box(net):
     """The unknowns' bounding box of a 2-D network: its mask, diagonal and
     pair conductances."""
-    A, _ = net.reduced_system()
     unk = net.unknown
     rows = np.flatnonzero(unk.any(axis=1))
     cols = np.flatnonzero(unk.any(axis=0))
     if rows.size == 0:
         return np.zeros((1, 1), bool), np.ones((1, 1)), np.zeros((1, 0)), np.zeros((0, 1))
     r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    diag = np.zeros(unk.shape)
-    diag[unk] = A.diagonal()
+    diag = _diagonal(net)
     return (unk[r0:r1, c0:c1], diag[r0:r1, c0:c1], net.g[1][r0:r1, c0:c1 - 1],
             net.g[0][r0:r1 - 1, c0:c1])
 

@@ -8,7 +8,7 @@ from numba import njit
 
 from .._jit import JIT
 
-__all__ = ["dissection_tree"]
+__all__ = ["column_counts", "dissection_tree"]
 
 
 @njit(inline="always", **JIT)
@@ -25,6 +25,24 @@ def _fewest(csum, a, b, p, q):
         if c < best_n or (c == best_n and abs(m - mid) < abs(best - mid)):
             best, best_n = m, c
     return best
+
+
+@njit(**JIT)
+def column_counts(unk):
+    """``colsum[i, j]``: the unknowns of column ``j`` in rows ``< i``, and
+    ``rowsum_t[j, i]``: those of row ``i`` in columns ``< j`` (the counts
+    :func:`dissection_tree` reads), in one pass."""
+    h, w = unk.shape
+    colsum = np.zeros((h + 1, w), np.int64)
+    rowsum_t = np.zeros((w + 1, h), np.int64)
+    for i in range(h):
+        run = 0
+        for j in range(w):
+            u = 1 if unk[i, j] else 0
+            colsum[i + 1, j] = colsum[i, j] + u
+            run += u
+            rowsum_t[j + 1, i] = run
+    return colsum, rowsum_t
 
 
 @njit(**JIT)
