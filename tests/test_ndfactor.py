@@ -239,3 +239,20 @@ def test_the_dissection_reads_the_matrix_diagonal_without_assembling_it(seed, h,
     assert np.array_equal(colsum[1:], np.cumsum(net.unknown, axis=0))
     assert np.array_equal(rowsum_t[1:], np.cumsum(net.unknown.T, axis=0))
     assert not colsum[0].any() and not rowsum_t[0].any()
+
+
+def test_a_front_that_is_not_positive_definite_is_solved_by_lu():
+    """The large fronts' Cholesky solve falls back to LU where a block is
+    not positive definite: a five-point matrix whose diagonal (2) is below
+    its row sums is indefinite and, here, well away from singular."""
+    h = w = 90
+    unk = np.ones((h, w), bool)
+    gx, gy = np.ones((h, w - 1)), np.ones((h - 1, w))
+    A, _ = _system(unk, gx, gy, np.zeros((h, w)))
+    d = np.full((h, w), 2.0 + np.pi / 7)
+    A = (A - sp.diags(A.diagonal()) + sp.diags(d.ravel())).tocsc()
+    rhs = np.random.default_rng(3).random(h * w)
+    ref = spla.spsolve(A, rhs)
+    x = nd_solve(unk, d, gx, gy, rhs, leaf=25)
+    assert np.abs(A @ x - rhs).max() < 1e-8 * np.abs(rhs).max() * np.abs(ref).max()
+    np.testing.assert_allclose(x, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())

@@ -90,8 +90,12 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
     complement :math:`F_{BB} - F_{BI} Y` has non-positive off-diagonals
     again.  Small fronts are eliminated pivot by pivot (symmetric Gaussian
     elimination, whose pivot rows are kept), large ones with LAPACK's
-    inverse and BLAS products; neither needs pivoting, the blocks being
-    diagonally dominant.  Per level, the work is cut into one chunk per
+    inverse (a Cholesky solve in :func:`nd_solve`) and BLAS products;
+    neither needs pivoting, the blocks being symmetric positive definite
+    and diagonally dominant.  The Cholesky factor of an M-matrix has
+    non-positive off-diagonal entries too, so its triangular solves keep
+    the signs; a block that rounding leaves not positive definite is solved
+    by LU.  Per level, the work is cut into one chunk per
     thread; the result does not depend on the number of threads.
 
     Examples
@@ -109,8 +113,8 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
 def nd_solve(unk, diag, gx, gy, rhs, *, leaf: int = 25, workers: int = 1) -> np.ndarray:
     """``A^{-1} rhs`` for one right-hand side: :func:`nd_factor` with the
     forward substitution done during the factorisation, and the large
-    fronts' interiors solved for ``[Y | z]`` at once instead of inverted
-    (about 10 % less work; nothing is kept for another right-hand side).
+    fronts' interiors solved for ``[Y | z]`` at once (Cholesky) instead of
+    inverted (less work; nothing is kept for another right-hand side).
 
     Parameters as for :func:`nd_factor`; ``rhs`` over the unknowns.
     """

@@ -6,15 +6,19 @@ A front of at most ``BLAS_FRONT`` cells keeps its pivot rows (symmetric
 Gaussian elimination), a larger one the inverse of its interior block and
 ``Y = F_II^-1 F_IB``; the substitutions read either layout.  The fused
 factorisation runs the forward substitution of one right-hand side as it
-goes.  These kernels share this one file because they share that layout and
+goes, and there solves a large front's ``[Y | z]`` by LAPACK's Cholesky
+solve (``dposv``, in place in the thread's workspace) instead of
+inverting.  These kernels share this one file because they share that layout and
 call each other: numba's cache notices a change of a kernel's own file only,
 and freezes the globals it reads (``BLAS_FRONT``) when it compiles.
 """
 
 from __future__ import annotations
 
+import llvmlite.binding as llvm
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import get_cython_function_address
 
 from .._jit import JIT, PARALLEL
 
@@ -23,6 +27,27 @@ __all__ = ["BLAS_FRONT", "backward_chunk", "backward_par", "factor_chunk", "fact
 
 #: Fronts larger than this use LAPACK and BLAS; smaller ones compiled loops.
 BLAS_FRONT = 64
+
+# LAPACK's dposv (Cholesky solve, in place on our own buffers) by a symbol
+# name, so the kernels that call it stay cacheable
+llvm.add_symbol("resistgrid_nd_dposv",
+                get_cython_function_address("scipy.linalg.cython_lapack", "dposv"))
+_dposv = types.ExternalFunction("resistgrid_nd_dposv", types.void(*([types.voidptr] * 8)))
+
+
+@njit(**JIT)
+def _posv(A, Bt, n, nrhs):
+    """Solve ``A X = B`` in place for a symmetric positive definite ``A``
+    (``n x n``, overwritten by its Cholesky factor) and ``nrhs`` right-hand
+    sides held as ``Bt = B^T`` in C order (LAPACK's column-major ``B``),
+    overwritten by ``X^T``; LAPACK's ``info`` (0: solved)."""
+    iv = np.empty(5, np.int32)
+    iv[0], iv[1], iv[2], iv[3], iv[4] = n, nrhs, max(n, 1), max(n, 1), 0
+    uplo = np.empty(1, np.uint8)
+    uplo[0] = 76  # "L": the lower triangle of the column-major A, its upper in C order
+    _dposv(uplo.ctypes, iv[0:1].ctypes, iv[1:2].ctypes, A.ctypes, iv[2:3].ctypes, Bt.ctypes,
+           iv[3:4].ctypes, iv[4:5].ctypes)
+    return iv[4]
 
 
 @njit(inline="always", **JIT)
@@ -164,24 +189,36 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
         Y = y_b[:ni * nb].reshape((ni, nb))
         f0 = ptr[k]
         if fused:
-            # [Y | z] = F_II^-1 [F_IB | b_I]
-            M = fib_b[:ni * (nb + 1)].reshape((ni, nb + 1))
+            # [Y | z] = F_II^-1 [F_IB | b_I] by Cholesky, in place: the
+            # right-hand sides transposed (column-major), F_IB^T beside them
+            Mt = fib_b[:(nb + 1) * ni].reshape((nb + 1, ni))
             for i in range(ni):
                 for j in range(nb):
                     v = F[i, ni + j]
-                    M[i, j] = v
+                    Mt[j, i] = v
                     ft[j, i] = v
-                M[i, nb] = b[cells[f0 + i]]
-            sol = np.linalg.solve(A, M)
+                Mt[nb, i] = b[cells[f0 + i]]
+            if _posv(A, Mt, ni, nb + 1) != 0:
+                # not positive definite (a front without a path to a fixed
+                # node): LU, which reports a singular block as before
+                for i in range(ni):
+                    for j in range(ni):
+                        A[i, j] = F[i, j]
+                M = np.empty((ni, nb + 1))
+                for i in range(ni):
+                    for j in range(nb):
+                        M[i, j] = F[i, ni + j]
+                    M[i, nb] = b[cells[f0 + i]]
+                Mt[:, :] = np.linalg.solve(A, M).T
             for i in range(ni):
+                z[cells[f0 + i]] = Mt[nb, i]
                 for j in range(nb):
-                    Y[i, j] = sol[i, j]
-                z[cells[f0 + i]] = sol[i, nb]
+                    Y[i, j] = Mt[j, i]
             d0 = dptr[q]
             for j in range(nb):
                 s_ = 0.0
                 for i in range(ni):
-                    s_ -= Y[i, j] * M[i, nb]
+                    s_ -= Mt[j, i] * b[cells[f0 + i]]
                 delta[d0 + j] = s_
         else:
             inv = np.linalg.inv(A)
