@@ -91,11 +91,16 @@ def precision_row(name, grid, *, sample, rng):
     grid = grid.with_goals([goal_near_centre(grid)])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", rg.FlatFieldWarning)
-        f_auto, t_auto = timed(rg.solve, grid)
+        # the plain and the robust solve interleaved, the best of three each
+        t_auto = t_r = np.inf
+        for _ in range(3):
+            f_auto, t = timed(rg.solve, grid)
+            t_auto = min(t_auto, t)
+            r, t = timed(rg.solve_robust, grid)
+            t_r = min(t_r, t)
         direct = rg.solvers.choose_method(f_auto.network.n_unknowns, grid.ndim) == "direct"
         f, t_phi = (f_auto, t_auto) if direct else timed(rg.solve, grid, method="direct")
         u, t_u = timed(rg.solve, grid, method="direct", high=0.0, low=1.0)
-    r, t_r = timed(rg.solve_robust, grid)
     _, t_slu = timed(rg.solve_robust, grid, factorization="superlu")
     conn = np.argwhere(goal_connected(r.network))
     starts = conn if len(conn) <= sample else conn[rng.choice(len(conn), sample, replace=False)]
@@ -113,7 +118,8 @@ def precision_row(name, grid, *, sample, rng):
 
 
 _FACTOR = {"nested-dissection": "nd", "superlu": "SuperLU",
-           "nested-dissection+superlu": "nd, SuperLU", "none": "-"}
+           "nested-dissection+superlu": "nd, SuperLU", "multigrid": "mg",
+           "multigrid+superlu": "mg, SuperLU", "none": "-"}
 
 
 def _warm_up():
@@ -154,8 +160,10 @@ def part_precision(args, rng):
           "solved directly (goal 1 V, obstacles 0 V); robust: ln u (`rg.solve_robust`; "
           "nd: its nested dissection, SuperLU: SuperLU's factors, 'nd, SuperLU': the nested "
           "dissection's solve fell below float64's range and the extended substitutions "
-          "took over). Times in seconds; 'plain' is `rg.solve` with method='auto'; "
-          "'robust, SuperLU' is `factorization='superlu'`.\n")
+          "took over; 'mg, SuperLU': one multigrid level, then SuperLU on the cells left). "
+          "Times in seconds; 'plain' is `rg.solve` with method='auto'; the plain and the "
+          "robust solve are the best of three, interleaved; 'robust, SuperLU' is "
+          "`factorization='superlu'`.\n")
     print(table(["map", "shape", "connected cells", "starts", "phi", "u", "robust",
                  "min log10 u", "levels", "plain solve", "phi direct", "u direct",
                  "robust solve", "robust, SuperLU",

@@ -150,8 +150,11 @@ def decay_depth(net: Network, seeds: np.ndarray, *,
     estimate sums :math:`\\pi / (2c)` along a path from a seed (half of it at
     either end of every step): the cheapest path whose every step leads one
     breadth-first layer further from the seeds.  On the shared maps it
-    overstates the deepest :math:`-\\ln u` by 1.2 to 2 times and the share of
-    the cells above :math:`10^{-16}` tracks the share above :math:`10^{-12}`.
+    overstates the deepest :math:`-\\ln u` by 1.2 to 6 times (a path through
+    the layers can be longer than the cheapest one), and its share of the
+    cells above :math:`10^{-16}` stays within 0.1 of the solved share above
+    :math:`10^{-12}` but on one house map (0.70 against 0.98;
+    ``docs/planning.md``).
     Without a leaking cell :math:`u = 1` and the estimate is 0.  Two raster
     passes and one breadth-first search: linear in the cells.
 
