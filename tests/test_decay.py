@@ -193,3 +193,25 @@ def test_the_shared_depot_map_takes_the_multigrid_levels(maps_dir):
     np.testing.assert_array_equal(np.isfinite(auto.log_u), fin)
     # min log10 u is about -179: relative agreement of ln u everywhere
     np.testing.assert_allclose(auto.log_u[fin], nd.log_u[fin], rtol=1e-6, atol=1e-9)
+
+
+def test_the_shared_warehouse_takes_the_multigrid_levels_however_far_its_cells(maps_dir):
+    """1006 x 1674 cells, its farthest cell 2,455 steps from the goal: past
+    the dissection's depth limit, where SuperLU's factors of so much open
+    floor took 7 s; the multigrid levels take about 1.3 s here."""
+    g = rg.load_map(maps_dir / "ros" / "nav2_warehouse" / "warehouse.yaml")
+    lab, _ = ndimage.label(g.free)
+    big = np.bincount(lab[lab > 0]).argmax()
+    cells = np.argwhere(lab == big)
+    centre = (np.array(g.shape) - 1) / 2
+    g = g.with_goals([tuple(cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])])
+    net = build_network(g)
+    share, far = shallow_share(net, _seeds(net))
+    assert far > rg.precision.ND_DEPTH_LIMIT and share >= SHALLOW_SHARE
+    f = rg.solve_robust(g, network=net)
+    assert f.info["factorization"].startswith("multigrid")
+    # Kirchhoff's law in the log domain, to the levels' documented ~1e-6 (MG_THRESHOLD)
+    assert f.relative_residual < 1e-5
+    starts = np.argwhere(np.isfinite(f.log_u) & (f.grid.labels == rg.FREE))
+    pick = starts[np.random.default_rng(0).choice(len(starts), 100, replace=False)]
+    assert rg.paths.valid_cells(f, pick, robust=True).all()

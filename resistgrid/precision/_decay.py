@@ -18,8 +18,12 @@ __all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "
 #: the shared maps, and a multigrid level accepts the cells above 1e-12).
 SHALLOW_DECADES = 16.0
 #: The share of the goal-connected cells that must be shallow before
-#: ``factorization="auto"`` takes the multigrid levels on a 2-D grid.
-SHALLOW_SHARE = 0.9
+#: ``factorization="auto"`` takes the multigrid levels on a large 2-D grid.
+#: The levels then cost a few multigrid solves, linear in the cells, where
+#: the nested dissection grows as :math:`n^{3/2}` (and SuperLU on a large
+#: open map faster still): on the shared maps the estimate reads 0.96 and
+#: 0.64 for the two warehouses, 0.07 and below for every other large map.
+SHALLOW_SHARE = 0.5
 
 
 @njit(**JIT)

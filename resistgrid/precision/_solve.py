@@ -45,11 +45,12 @@ MG_TORTUOSITY = 4
 MG_MIN_DEGREE = 3.0
 
 #: ``factorization="auto"`` on a 2-D grid of at least this many unknowns
-#: takes the multigrid levels instead of the nested dissection where the
-#: geometric estimate of the depth (:func:`resistgrid.precision.shallow_share`)
-#: puts :data:`~resistgrid.precision.SHALLOW_SHARE` of the goal-connected
-#: cells within one level's reach: one multigrid solve, linear in the cells,
-#: then SuperLU on the few cells left, against the dissection's
+#: takes the multigrid levels instead of the nested dissection (or SuperLU)
+#: where the geometric estimate of the depth
+#: (:func:`resistgrid.precision.shallow_share`) puts
+#: :data:`~resistgrid.precision.SHALLOW_SHARE` of the goal-connected cells
+#: within one level's reach: a few multigrid solves, linear in the cells,
+#: then SuperLU on the cells left, against the dissection's
 #: :math:`O(n^{3/2})`.  On smaller grids the dissection is as fast.
 MG_SHALLOW_MIN = 65536
 
@@ -132,10 +133,11 @@ def solve_robust(
         factors large.  ``"auto"``: on 2-D grids the nested dissection where
         it applies and every goal-connected cell is at most
         :data:`ND_DEPTH_LIMIT` steps from a goal, SuperLU otherwise, except
-        that a grid of :data:`MG_SHALLOW_MIN` unknowns or more whose depth
-        one multigrid level almost wholly covers (by a geometric estimate,
-        :func:`~resistgrid.precision.shallow_share`; with the default
-        ``scheme``) takes the multigrid levels; on grids
+        that a grid of :data:`MG_SHALLOW_MIN` unknowns or more whose cells a
+        geometric estimate mostly puts within one multigrid level's reach
+        (:func:`~resistgrid.precision.shallow_share`; with the default
+        ``scheme``) takes the multigrid levels, however far its cells lie
+        from a goal; on grids
         of three or more axes the multigrid levels, unless the grid is a
         grid of corridors (:data:`MG_TORTUOSITY`, :data:`MG_MIN_DEGREE`),
         then SuperLU.  Where
@@ -237,9 +239,10 @@ def solve_robust(
             if use_nd and scheme == "extended" and nu >= MG_SHALLOW_MIN:
                 # one search gives the depth in steps and the estimate
                 share, far = shallow_share(net, seeds, goal_g=goal_g)
-                use_nd = far <= ND_DEPTH_LIMIT
-                if use_nd and share >= SHALLOW_SHARE:
+                if share >= SHALLOW_SHARE:
                     use_nd, use_mg = False, True
+                else:
+                    use_nd = far <= ND_DEPTH_LIMIT
             elif use_nd:
                 use_nd = goal_depth(net.unknown, seeds) <= ND_DEPTH_LIMIT
         else:
