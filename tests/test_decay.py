@@ -23,6 +23,19 @@ def _seeds(net):
     return goal_conductance(net).reshape(net.shape) > 0
 
 
+def _neighbours(net, c):
+    """The cells next to ``c`` (wrapping on periodic axes)."""
+    for a in range(net.ndim):
+        for s in (-1, 1):
+            e = list(c)
+            e[a] += s
+            if not 0 <= e[a] < net.shape[a]:
+                if not net.periodic[a]:
+                    continue
+                e[a] %= net.shape[a]
+            yield tuple(e)
+
+
 def _reference_depth(net, seeds):
     """Breadth-first layers in Python; a cell's depth the cheapest over its
     neighbours of the layer before, pi / (4 c) at either end of a step."""
@@ -42,35 +55,32 @@ def _reference_depth(net, seeds):
     while q:
         c = q.popleft()
         order.append(c)
-        for a in range(net.ndim):
-            for s in (-1, 1):
-                e = list(c)
-                e[a] += s
-                if not 0 <= e[a] < net.shape[a]:
-                    if not net.periodic[a]:
-                        continue
-                    e[a] %= net.shape[a]
-                e = tuple(e)
-                if unk[e] and hops[e] < 0:
-                    hops[e] = hops[c] + 1
-                    q.append(e)
+        for e in _neighbours(net, c):
+            if unk[e] and hops[e] < 0:
+                hops[e] = hops[c] + 1
+                q.append(e)
     for c in order:
-        if hops[c] == 0:
-            continue
-        best = np.inf
-        for a in range(net.ndim):
-            for s in (-1, 1):
-                e = list(c)
-                e[a] += s
-                if not 0 <= e[a] < net.shape[a]:
-                    if not net.periodic[a]:
-                        continue
-                    e[a] %= net.shape[a]
-                e = tuple(e)
-                if hops[e] == hops[c] - 1:
-                    best = min(best, depth[e] + half[e] + half[c])
-        depth[c] = best
+        if hops[c] > 0:
+            depth[c] = min(depth[e] + half[e] + half[c] for e in _neighbours(net, c)
+                           if hops[e] == hops[c] - 1)
     return depth
+
+
+def _goal_near_centre(g):
+    """``g`` with its goal at the free cell of its largest region nearest its centre."""
+    lab, _ = ndimage.label(g.free)
+    big = np.bincount(lab[lab > 0]).argmax()
+    cells = np.argwhere(lab == big)
+    centre = (np.array(g.shape) - 1) / 2
+    return g.with_goals([tuple(cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])])
+
+
+def _agrees_with_the_dissection(f, g):
+    nd = rg.solve_robust(g, factorization="nested-dissection")
+    fin = np.isfinite(nd.log_u)
+    np.testing.assert_array_equal(np.isfinite(f.log_u), fin)
+    # relative agreement of ln u at every goal-connected cell, however small u
+    np.testing.assert_allclose(f.log_u[fin], nd.log_u[fin], rtol=1e-6, atol=1e-9)
 
 
 def test_a_one_cell_corridor_decays_pi_over_two_a_cell():
@@ -160,10 +170,7 @@ def test_auto_takes_the_multigrid_levels_on_a_large_shallow_map_and_agrees():
     assert share >= SHALLOW_SHARE
     auto = rg.solve_robust(g)
     assert auto.info["factorization"].startswith("multigrid")
-    nd = rg.solve_robust(g, factorization="nested-dissection")
-    fin = np.isfinite(nd.log_u)
-    np.testing.assert_array_equal(np.isfinite(auto.log_u), fin)
-    np.testing.assert_allclose(auto.log_u[fin], nd.log_u[fin], rtol=1e-6, atol=1e-9)
+    _agrees_with_the_dissection(auto, g)
     # the level scheme asked for by name stays the direct one
     assert rg.solve_robust(g, scheme="levels").info["factorization"] == "nested-dissection"
 
@@ -180,31 +187,17 @@ def test_auto_keeps_the_nested_dissection_on_a_large_deep_map():
 
 
 def test_the_shared_depot_map_takes_the_multigrid_levels(maps_dir):
-    g = rg.load_map(maps_dir / "ros" / "nav2_depot" / "depot.yaml")
-    lab, _ = ndimage.label(g.free)
-    big = np.bincount(lab[lab > 0]).argmax()
-    cells = np.argwhere(lab == big)
-    centre = (np.array(g.shape) - 1) / 2
-    g = g.with_goals([tuple(cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])])
+    g = _goal_near_centre(rg.load_map(maps_dir / "ros" / "nav2_depot" / "depot.yaml"))
     auto = rg.solve_robust(g)
     assert auto.info["factorization"].startswith("multigrid")
-    nd = rg.solve_robust(g, factorization="nested-dissection")
-    fin = np.isfinite(nd.log_u)
-    np.testing.assert_array_equal(np.isfinite(auto.log_u), fin)
-    # min log10 u is about -179: relative agreement of ln u everywhere
-    np.testing.assert_allclose(auto.log_u[fin], nd.log_u[fin], rtol=1e-6, atol=1e-9)
+    _agrees_with_the_dissection(auto, g)         # min log10 u is about -179
 
 
 def test_the_shared_warehouse_takes_the_multigrid_levels_however_far_its_cells(maps_dir):
     """1006 x 1674 cells, its farthest cell 2,455 steps from the goal: past
     the dissection's depth limit, where SuperLU's factors of so much open
     floor took 7 s; the multigrid levels take about 1.3 s here."""
-    g = rg.load_map(maps_dir / "ros" / "nav2_warehouse" / "warehouse.yaml")
-    lab, _ = ndimage.label(g.free)
-    big = np.bincount(lab[lab > 0]).argmax()
-    cells = np.argwhere(lab == big)
-    centre = (np.array(g.shape) - 1) / 2
-    g = g.with_goals([tuple(cells[np.argmin(((cells - centre) ** 2).sum(axis=1))])])
+    g = _goal_near_centre(rg.load_map(maps_dir / "ros" / "nav2_warehouse" / "warehouse.yaml"))
     net = build_network(g)
     share, far = shallow_share(net, _seeds(net))
     assert far > rg.precision.ND_DEPTH_LIMIT and share >= SHALLOW_SHARE

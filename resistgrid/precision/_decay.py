@@ -66,13 +66,11 @@ def _decay_depth(unk, seeds, rate, shape, periodic, deep):  # pragma: no cover -
     queue = np.empty(size, np.int64)
     hops = np.full(size, -1, np.int64)
     depth = np.full(size, np.inf)
-    n = 0
-    for c in range(size):
-        if unk[c] and seeds[c]:
-            hops[c] = 0
-            depth[c] = rate[c]
-            queue[n] = c
-            n += 1
+    first = np.flatnonzero(unk & seeds)
+    n = first.size
+    queue[:n] = first
+    hops[first] = 0
+    depth[first] = rate[first]
     # breadth-first: a cell's depth is the cheapest over its neighbours one
     # step nearer the seeds, final once its layer is reached
     head = 0
