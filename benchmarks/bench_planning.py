@@ -119,7 +119,7 @@ def precision_row(name, grid, *, sample, rng):
 
 _FACTOR = {"nested-dissection": "nd", "superlu": "SuperLU",
            "nested-dissection+superlu": "nd, SuperLU", "multigrid": "mg",
-           "multigrid+superlu": "mg, SuperLU", "none": "-"}
+           "multigrid+superlu": "mg, SuperLU", "ldl": "LDL", "none": "-"}
 
 
 def _warm_up():
@@ -160,7 +160,8 @@ def part_precision(args, rng):
           "solved directly (goal 1 V, obstacles 0 V); robust: ln u (`rg.solve_robust`; "
           "nd: its nested dissection, SuperLU: SuperLU's factors, 'nd, SuperLU': the nested "
           "dissection's solve fell below float64's range and the extended substitutions "
-          "took over; 'mg, SuperLU': one multigrid level, then SuperLU on the cells left). "
+          "took over; 'mg, SuperLU': one multigrid level, then SuperLU on the cells left; LDL: "
+          "an LDL^T factorisation in the order farthest from the goal first, for mazes). "
           "Times in seconds; 'plain' is `rg.solve` with method='auto'; the plain and the "
           "robust solve are the best of three, interleaved; 'robust, SuperLU' is "
           "`factorization='superlu'`.\n")

@@ -129,7 +129,8 @@ def test_goal_depth():
 def test_underflow_falls_back_to_the_extended_substitutions():
     g = rg.gallery.corridor(1200)                   # u_1200 ~ 1e-686
     f = rg.solve_robust(g)
-    assert f.info["factorization"] == "nested-dissection+superlu"
+    # in the corridor order (LDL^T), whose factors the extended substitutions read
+    assert f.info["factorization"] == "nested-dissection+ldl"
     assert np.isfinite(f.log_u[1, 1200])
     ref = rg.solve_robust(g, factorization="superlu")
     np.testing.assert_allclose(f.log_u, ref.log_u, rtol=1e-14)
@@ -140,15 +141,20 @@ def test_auto_choice(monkeypatch):
 
     grid = rg.gallery.boxes((30, 40))
     assert rg.solve_robust(grid).info["factorization"] == "nested-dissection"
-    # deeper than the limit (mazes): SuperLU, whose factors reach any depth
+    # deeper than the limit (mazes): LDL^T in the corridor order, whose
+    # factors the extended substitutions read to any depth; SuperLU's own
+    # order where the corridor order would fill in too much
     monkeypatch.setattr(P, "ND_DEPTH_LIMIT", 10)
+    assert rg.solve_robust(grid).info["factorization"] == "ldl"
+    monkeypatch.setattr(P, "ORDER_FILL", 1)
     assert rg.solve_robust(grid).info["factorization"] == "superlu"
+    monkeypatch.undo()
     labels = np.pad(np.zeros((4, 4, 4), np.int8), 1, constant_values=1)
     labels[2, 2, 2] = rg.GOAL
-    # 3-D: the multigrid levels, or SuperLU for a tree of long corridors
+    # 3-D: the multigrid levels, or the corridor order for a tree of long corridors
     assert rg.solve_robust(rg.Grid(labels)).info["factorization"] == "multigrid"
     monkeypatch.setattr(P, "MG_TORTUOSITY", 0)
-    assert rg.solve_robust(rg.Grid(labels)).info["factorization"] == "superlu"
+    assert rg.solve_robust(rg.Grid(labels)).info["factorization"] == "ldl"
 
 
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])

@@ -42,10 +42,10 @@ def test_rooms_several_levels_match_superlu():
     assert m.levels == len(m.level_sizes) >= len(m.info["multigrid_iterations"])
 
 
-def test_auto_picks_multigrid_for_open_3d_and_superlu_for_a_maze():
+def test_auto_picks_multigrid_for_open_3d_and_the_corridor_order_for_a_maze():
     assert rg.solve_robust(rg.gallery.rooms((20, 20, 20), room=6)).info["factorization"] \
         .startswith("multigrid")
-    assert rg.solve_robust(rg.gallery.maze(10, ndim=3)).info["factorization"] == "superlu"
+    assert rg.solve_robust(rg.gallery.maze(10, ndim=3)).info["factorization"] == "ldl"
     # 2-D keeps its factorisations
     assert rg.solve_robust(rg.gallery.boxes((40, 40))).info["factorization"] \
         == "nested-dissection"

@@ -24,14 +24,17 @@ from ._field import RobustField
 from ._levels import DEFAULT_THRESHOLD, level_scheme
 from ._multigrid import MG_THRESHOLD, multigrid_levels
 from ._solve import (
-                     FACTORIZATIONS,
-                     MG_SHALLOW_MIN,
-                     MG_TORTUOSITY,
-                     ND_DEPTH_LIMIT,
-                     SCHEMES,
-                     solve_robust,
+    FACTORIZATIONS,
+    MG_SHALLOW_MIN,
+    MG_TORTUOSITY,
+    ND_DEPTH_LIMIT,
+    ORDER_FILL,
+    SCHEMES,
+    corridor_order,
+    solve_robust,
 )
 
 __all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "MG_SHALLOW_MIN", "MG_THRESHOLD", "MG_TORTUOSITY",
-           "ND_DEPTH_LIMIT", "SCHEMES", "SHALLOW_DECADES", "SHALLOW_SHARE", "RobustField",
-           "decay_depth", "level_scheme", "multigrid_levels", "shallow_share", "solve_robust"]
+           "ND_DEPTH_LIMIT", "ORDER_FILL", "SCHEMES", "SHALLOW_DECADES", "SHALLOW_SHARE",
+           "RobustField", "corridor_order", "decay_depth", "level_scheme", "multigrid_levels",
+           "shallow_share", "solve_robust"]

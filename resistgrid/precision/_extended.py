@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from .._validation import check_memory
+from ..solvers._ldl import LDLFactor
 
 __all__ = ["COEFF_RANGE", "extended_lu_solve"]
 
@@ -156,14 +157,33 @@ def _in_range(values: np.ndarray) -> bool:
     return lo == np.inf or (lo >= COEFF_RANGE[0] and hi <= COEFF_RANGE[1])
 
 
+def _extended_ldl_solve(f, b: np.ndarray) -> np.ndarray | None:
+    """:func:`extended_lu_solve` for an :class:`LDLFactor`: ``L z = P b``,
+    then ``x = L^{-T} D^{-1} z``, both in the extended range."""
+    if not (_in_range(b) and _in_range(f.data) and _in_range(f.diagonal)):
+        return None
+    a = np.ascontiguousarray(b[f.order])
+    ex = np.zeros(a.size, dtype=np.int64)
+    _lower(f.indptr, f.indices, f.data, a, ex)
+    _upper_rows(f.indptr, f.indices, f.data, f.diagonal, a, ex)
+    out = np.full(a.size, -np.inf)
+    pos = a > 0
+    m, e2 = np.frexp(a[pos])
+    out[pos] = np.log(m) + (ex[pos] + e2) * math.log(2.0)
+    res = np.empty_like(out)
+    res[f.order] = out
+    return res
+
+
 def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarray | None:
     """``ln x`` for ``A x = b`` from SuperLU factors of an M-matrix ``A``, ``b >= 0``.
 
     Parameters
     ----------
-    lu : scipy.sparse.linalg.SuperLU
+    lu : scipy.sparse.linalg.SuperLU or LDLFactor
         Factors ``Pr A Pc = L U`` of a matrix whose factors have non-positive
-        off-diagonal entries (an M-matrix factored without pivoting).
+        off-diagonal entries (an M-matrix factored without pivoting), or
+        :class:`~resistgrid.solvers._ldl.LDLFactor`'s ``P A P^T = L D L^T``.
     b : ndarray
         Non-negative right-hand side.
     symmetric : bool, keyword-only
@@ -189,6 +209,8 @@ def extended_lu_solve(lu, b: np.ndarray, *, symmetric: bool = True) -> np.ndarra
     of the running sum (far under its rounding) is ever dropped.
     """
     b = np.asarray(b, dtype=np.float64)
+    if isinstance(lu, LDLFactor):
+        return _extended_ldl_solve(lu, b)
     n = b.size
     # scipy hands the factors out as copies (values and row indices, L and U)
     check_memory("the extended-range substitutions (a copy of the LU factors)",

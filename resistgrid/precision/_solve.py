@@ -12,7 +12,8 @@ from ..exceptions import ParameterError
 from ..grid import GOAL, Grid
 from ..network import BCS, WALLS, Network, build_network
 from ..solvers._direct import cached_factorization
-from ..solvers.nested_dissection import goal_depth, goal_depth_nd, solve_network_nd
+from ..solvers._ldl import LDLFactor
+from ..solvers.nested_dissection import goal_depth, goal_depth_nd, goal_order, solve_network_nd
 from ._decay import SHALLOW_SHARE, shallow_share
 from ._extended import extended_lu_solve
 from ._field import RobustField, goal_conductance
@@ -20,7 +21,8 @@ from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
 from ._multigrid import multigrid_levels
 
 __all__ = ["FACTORIZATIONS", "MG_MIN_DEGREE", "MG_SHALLOW_MIN", "MG_TORTUOSITY", "ND_DEPTH_LIMIT",
-           "SCHEMES", "corridors", "mean_degree", "seed_cells", "solve_robust"]
+           "ORDER_FILL", "SCHEMES", "corridor_order", "corridors", "mean_degree", "seed_cells",
+           "solve_robust"]
 
 #: The ways :func:`solve_robust` reaches below float64's range.
 SCHEMES = ("extended", "levels")
@@ -53,6 +55,41 @@ MG_MIN_DEGREE = 3.0
 #: then SuperLU on the cells left, against the dissection's
 #: :math:`O(n^{3/2})`.  On smaller grids the dissection is as fast.
 MG_SHALLOW_MIN = 65536
+
+
+#: The corridor order (:func:`corridor_order`) serves where ``L`` holds at
+#: most this many entries per unknown: 4-11 on the shared and gallery mazes
+#: (2-D and 3-D), about 120 on an open 120^2 map and thousands on larger
+#: ones, where the order fills in like a band as wide as the grid; SuperLU's
+#: minimum degree takes those (about 10-40 entries per unknown).
+ORDER_FILL = 24
+
+
+def corridor_order(net: Network, seeds: np.ndarray) -> np.ndarray:
+    """An elimination order of the unknowns for the direct solve of a grid
+    of corridors (:class:`~resistgrid.solvers._ldl.LDLFactor`): farthest
+    from the goal first (the cells no goal reaches before them), by
+    breadth-first steps through the unknowns.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.corridor(5))    # goal at the left end, 4 unknowns
+    >>> corridor_order(net, net.unknown & (goal_conductance(net).reshape(net.shape) > 0))
+    array([3, 2, 1, 0])
+    """
+    queue, _ = goal_order(net.unknown, seeds, net.periodic)
+    rows = net.index_map[queue]
+    reached = np.zeros(net.n_unknowns, dtype=bool)
+    reached[rows] = True
+    return np.concatenate([np.flatnonzero(~reached), rows[::-1]])
+
+
+def _corridor_factor(net: Network, A, seeds: np.ndarray):
+    """:class:`~resistgrid.solvers._ldl.LDLFactor` in the corridor order, or
+    None where it would fill in beyond :data:`ORDER_FILL`."""
+    return LDLFactor.within(A, corridor_order(net, seeds), ORDER_FILL * A.shape[0])
 
 
 def mean_degree(net: Network) -> float:
@@ -227,14 +264,16 @@ def solve_robust(
         bu = goal_g[unk]
         conn = goal_connected(net).ravel()[unk]
         flat = net.ndim == 2 and not any(net.periodic)
+        seeds = seed_cells(net, bu)
+        # SuperLU in the corridor order where auto sends a grid of corridors to it
+        deep = (factorization == "auto" and net.ndim >= 3 and net.cache.lu is None
+                and corridors(net, seeds))
         use_mg = factorization == "multigrid" or (
-            factorization == "auto" and net.ndim >= 3 and net.cache.lu is None
-            and not corridors(net, seed_cells(net, bu)))
+            factorization == "auto" and net.ndim >= 3 and net.cache.lu is None and not deep)
         if factorization == "nested-dissection" and not flat:
             raise ParameterError("factorization='nested-dissection' needs a 2-D grid without "
                             f"periodic axes; got shape {net.shape} with periodic={net.periodic}")
         if factorization == "auto":
-            seeds = seed_cells(net, bu)
             use_nd = net.cache.lu is None and flat
             if use_nd and scheme == "extended" and nu >= MG_SHALLOW_MIN:
                 # one search gives the depth in steps and the estimate
@@ -245,6 +284,7 @@ def solve_robust(
                     use_nd = far <= ND_DEPTH_LIMIT
             elif use_nd:
                 use_nd = goal_depth(net.unknown, seeds) <= ND_DEPTH_LIMIT
+            deep = deep or (flat and net.cache.lu is None and not (use_nd or use_mg))
         else:
             use_nd = factorization == "nested-dissection"
         # the multigrid levels and the dissection assemble no matrix of the
@@ -258,9 +298,11 @@ def solve_robust(
             x = solve_network_nd(net, bu, workers=workers)
             used = "nested-dissection"
         else:
+            if deep:
+                net.cache.lu = _corridor_factor(net, A, seeds)
             lu = cached_factorization(A, net.cache, net.ndim)
             x = lu.solve(bu)
-            used = "superlu"
+            used = "ldl" if isinstance(lu, LDLFactor) else "superlu"
         Lr = None
         if use_mg:
             Lr = mg_log_u.ravel()[unk]
@@ -269,8 +311,13 @@ def solve_robust(
             if A is None and not reached:
                 A = net.reduced_system()[0]
             if scheme == "extended" and not reached:
-                Lr = extended_lu_solve(cached_factorization(A, net.cache, net.ndim), bu)
-                used += "+superlu" if use_nd else ""
+                if use_nd and net.cache.lu is None:
+                    # the dissection fell below float64's range: a maze
+                    net.cache.lu = _corridor_factor(net, A, seeds)
+                lu = cached_factorization(A, net.cache, net.ndim)
+                Lr = extended_lu_solve(lu, bu)
+                if use_nd:
+                    used += "+ldl" if isinstance(lu, LDLFactor) else "+superlu"
         if Lr is None:
             # float64 reaches every connected cell (the first level of both
             # schemes is then the whole answer), the level scheme was asked

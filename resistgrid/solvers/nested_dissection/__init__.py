@@ -25,8 +25,8 @@ object (``_factorization``); ``_depth`` measures how far the unknowns reach
 from the goal, which decides whether this factor serves.
 """
 
-from ._depth import goal_depth, goal_depth_nd
+from ._depth import goal_depth, goal_depth_nd, goal_order
 from ._factorization import NDFactor, factor_network, nd_factor, nd_solve, solve_network_nd
 
-__all__ = ["NDFactor", "factor_network", "goal_depth", "goal_depth_nd", "nd_factor", "nd_solve",
-           "solve_network_nd"]
+__all__ = ["NDFactor", "factor_network", "goal_depth", "goal_depth_nd", "goal_order", "nd_factor",
+           "nd_solve", "solve_network_nd"]

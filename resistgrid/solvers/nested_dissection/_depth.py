@@ -7,7 +7,7 @@ from numba import njit
 
 from .._jit import JIT
 
-__all__ = ["goal_depth", "goal_depth_nd"]
+__all__ = ["goal_depth", "goal_depth_nd", "goal_order"]
 
 
 @njit(**JIT)
@@ -97,3 +97,54 @@ def goal_depth_nd(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> int:
     per = np.zeros(unk.ndim, bool) if periodic is None else np.asarray(periodic, bool)
     return int(_depth_nd(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
                          np.asarray(unk.shape, np.int64), per))
+
+
+@njit(**JIT)
+def _order_nd(unk, seeds, shape, periodic):  # pragma: no cover - compiled
+    size = unk.size
+    nd = shape.size
+    strides = np.ones(nd, np.int64)
+    for a in range(nd - 2, -1, -1):
+        strides[a] = strides[a + 1] * shape[a + 1]
+    hops = np.full(size, -1, np.int64)
+    queue = np.empty(size, np.int64)
+    first = np.flatnonzero(unk & seeds)
+    n = first.size
+    queue[:n] = first
+    hops[first] = 0
+    head = 0
+    while head < n:
+        c = queue[head]
+        head += 1
+        for a in range(nd):
+            i = (c // strides[a]) % shape[a]
+            for s in (-1, 1):
+                j = i + s
+                if j < 0 or j >= shape[a]:
+                    if not periodic[a]:
+                        continue
+                    j = j % shape[a]
+                e = c + (j - i) * strides[a]
+                if unk[e] and hops[e] < 0:
+                    hops[e] = hops[c] + 1
+                    queue[n] = e
+                    n += 1
+    return queue[:n], hops
+
+
+def goal_order(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> tuple[np.ndarray, np.ndarray]:
+    """The unknowns reached from ``seeds`` in breadth-first order (flat cell
+    indices, C order), and every cell's number of steps from a seed (-1 where
+    none is reached): the search of :func:`goal_depth_nd`, kept.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> order, hops = goal_order(np.ones((1, 4), bool), np.array([[False, True, False, False]]))
+    >>> order.tolist(), hops.tolist()
+    ([1, 0, 2, 3], [1, 0, 1, 2])
+    """
+    unk = np.ascontiguousarray(unk, dtype=bool)
+    per = np.zeros(unk.ndim, bool) if periodic is None else np.asarray(periodic, bool)
+    return _order_nd(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
+                     np.asarray(unk.shape, np.int64), per)
