@@ -98,3 +98,26 @@ def test_mazes_take_the_corridor_order_and_agree_with_superlu(grid):
     # the factor serves later direct solves of the same network
     phi = rg.solve(grid, method="direct", network=f.network).phi
     np.testing.assert_allclose(phi, rg.solve(grid, method="direct").phi, atol=1e-12)
+
+
+def test_a_corridor_factor_whose_fill_underflows_is_left_to_superlu():
+    """With the goal in the middle of a 161^2 maze of 1-cell corridors, some
+    fill joins two cells along a chain of thousands eliminated before them
+    and underflows: the extended substitutions could not read it exactly,
+    so SuperLU's order serves, to the same ln u."""
+    from resistgrid.precision._extended import coefficients_in_range
+    from resistgrid.precision._solve import _corridor_factor
+
+    g = rg.gallery.maze(80, seed=0)
+    g = g.with_goals([(81, 81)])
+    net = build_network(g)
+    A, _ = net.reduced_system()
+    seeds = net.unknown & (goal_conductance(net).reshape(net.shape) > 0)
+    raw = LDLFactor(A, corridor_order(net, seeds))
+    # entries that underflowed to 0, or below what the extended arithmetic reads
+    assert not (raw.data.all() and coefficients_in_range(raw.data))
+    assert _corridor_factor(net, A, seeds) is None
+    f = rg.solve_robust(g)
+    assert f.info["factorization"] == "superlu" and f.levels == 1
+    corner = rg.solve_robust(rg.gallery.maze(80, seed=0))          # goal at (1, 1)
+    assert corner.info["factorization"] == "ldl" and corner.levels == 1

@@ -242,12 +242,12 @@ def test_extreme_conductance_ratios_fall_back_to_the_level_scheme():
     f = rg.solve_robust(grid, network=net)
     assert f.levels > 1
     assert np.isfinite(f.log_u[1, 1:301]).all()
-    # the fallback left its factors (LDL^T in the corridor order, which the
-    # extended arithmetic declines as well) on the network, which the second
-    # call's first level reuses: the two first levels differ in the last bits
+    # the fallback left SuperLU's factors on the network (the corridor order's
+    # hold the same out-of-range entry), which the second call's first level
+    # reuses: the two first levels differ in the last bits
     lev = rg.solve_robust(grid, network=net, scheme="levels")
-    assert f.info["factorization"] == "nested-dissection+ldl"
-    assert lev.info["factorization"] == "ldl"
+    assert f.info["factorization"] == "nested-dissection+superlu"
+    assert lev.info["factorization"] == "superlu"
     np.testing.assert_array_equal(np.isfinite(f.log_u), np.isfinite(lev.log_u))
     fin = np.isfinite(f.log_u)
     np.testing.assert_allclose(f.log_u[fin], lev.log_u[fin], rtol=1e-13)

@@ -9,6 +9,7 @@ from numba import njit
 
 from ..network import Network
 from ..solvers._jit import JIT
+from ..solvers.nested_dissection import goal_order
 from ._field import goal_conductance
 
 __all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_share"]
@@ -54,66 +55,52 @@ def _clearance(sinks, shape):  # pragma: no cover - compiled
 
 
 @njit(**JIT)
-def _decay_depth(unk, seeds, rate, shape, periodic, deep):  # pragma: no cover - compiled
-    """The estimate at every cell (``rate``: half the decay a step, at
-    every cell); the number of cells reached, of those above ``deep``, and
-    the most steps from a seed to a reached cell."""
-    size = unk.size
+def _decay_depth(queue, hops, rate, shape, periodic, deep):  # pragma: no cover - compiled
+    """The estimate at every cell from a breadth-first search (``queue``,
+    ``hops``; ``rate``: half the decay a step, at every cell), and the
+    number of cells above ``deep``: a cell's depth is the cheapest over its
+    neighbours one step nearer the seeds, final once its layer is reached."""
+    size = hops.size
     nd = shape.size
     strides = np.ones(nd, np.int64)
     for a in range(nd - 2, -1, -1):
         strides[a] = strides[a + 1] * shape[a + 1]
-    queue = np.empty(size, np.int64)
-    hops = np.full(size, -1, np.int64)
     depth = np.full(size, np.inf)
-    first = np.flatnonzero(unk & seeds)
-    n = first.size
-    queue[:n] = first
-    hops[first] = 0
-    depth[first] = rate[first]
-    # breadth-first: a cell's depth is the cheapest over its neighbours one
-    # step nearer the seeds, final once its layer is reached
-    head = 0
     over = 0
-    while head < n:
-        c = queue[head]
-        head += 1
-        if depth[c] > deep:
-            over += 1
-        r = c
-        rc = rate[c]
-        for a in range(nd):
-            if a + 1 < nd:
-                i = r // strides[a]
-                r -= i * strides[a]
-            else:
-                i = r
-            for side in range(2):
-                if side == 0:
-                    if i > 0:
-                        e = c - strides[a]
+    for q in range(queue.size):
+        c = queue[q]
+        h = hops[c]
+        if h == 0:
+            d = rate[c]
+        else:
+            d = np.inf
+            r = c
+            for a in range(nd):
+                if a + 1 < nd:
+                    i = r // strides[a]
+                    r -= i * strides[a]
+                else:
+                    i = r
+                for side in range(2):
+                    if side == 0:
+                        if i > 0:
+                            e = c - strides[a]
+                        elif periodic[a]:
+                            e = c + (shape[a] - 1) * strides[a]
+                        else:
+                            continue
+                    elif i + 1 < shape[a]:
+                        e = c + strides[a]
                     elif periodic[a]:
-                        e = c + (shape[a] - 1) * strides[a]
+                        e = c - i * strides[a]
                     else:
                         continue
-                elif i + 1 < shape[a]:
-                    e = c + strides[a]
-                elif periodic[a]:
-                    e = c - i * strides[a]
-                else:
-                    continue
-                if not unk[e]:
-                    continue
-                d = depth[c] + rc + rate[e]
-                if hops[e] < 0:
-                    hops[e] = hops[c] + 1
-                    depth[e] = d
-                    queue[n] = e
-                    n += 1
-                elif hops[e] == hops[c] + 1 and d < depth[e]:
-                    depth[e] = d
-    far = hops[queue[n - 1]] if n else -1
-    return depth, n, over, far
+                    if hops[e] == h - 1:
+                        d = min(d, depth[e] + rate[e] + rate[c])
+        depth[c] = d
+        if d > deep:
+            over += 1
+    return depth, over
 
 
 def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:
@@ -126,14 +113,18 @@ def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarr
     return (net.unknown.ravel() & (leak > 1e-9 * gsum)).reshape(net.shape)
 
 
-def _run(net, seeds, goal_g, deep):
+def _run(net, seeds, goal_g, deep, search=None):
+    """The estimate, the cells reached, those above ``deep``, and the most
+    steps from a seed (``search``: :func:`goal_order`'s, if known)."""
     shape = np.asarray(net.shape, np.int64)
     clear = _clearance(leaking_cells(net, goal_g=goal_g).ravel(), shape)
     rate = (np.pi / 4.0) / clear
     rate[clear > clear.size] = 0.0        # no leaking cell at all: u = 1
-    return _decay_depth(np.ascontiguousarray(net.unknown, dtype=bool).ravel(),
-                        np.ascontiguousarray(seeds, dtype=bool).ravel(), rate, shape,
-                        np.asarray(net.periodic, bool), float(deep))
+    queue, hops = goal_order(net.unknown, seeds, net.periodic) if search is None else search
+    depth, over = _decay_depth(queue, hops, rate, shape, np.asarray(net.periodic, bool),
+                               float(deep))
+    far = int(hops[queue[-1]]) if queue.size else -1
+    return depth, int(queue.size), int(over), far
 
 
 def decay_depth(net: Network, seeds: np.ndarray, *,
@@ -174,11 +165,14 @@ def decay_depth(net: Network, seeds: np.ndarray, *,
 
 
 def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_DECADES,
-                  goal_g: np.ndarray | None = None) -> tuple[float, int]:
+                  goal_g: np.ndarray | None = None,
+                  search: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[float, int]:
     """The share of the unknowns reached from ``seeds`` whose estimated
     :math:`u` (:func:`decay_depth`) stays above ``10**-decades`` (1 where
     none is reached), and the most steps from a seed to one of them (-1
     where none; as :func:`~resistgrid.solvers.nested_dissection.goal_depth_nd`).
+    ``search``: :func:`~resistgrid.solvers.nested_dissection.goal_order` of
+    ``seeds``, if already made.
 
     Examples
     --------
@@ -190,5 +184,5 @@ def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_D
     >>> round(share * 59), far          # of its 59 unknowns, 23 within 1e-16
     (23, 58)
     """
-    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0))
+    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0), search)
     return (1.0 if reached == 0 else 1.0 - over / reached), int(far)

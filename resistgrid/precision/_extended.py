@@ -17,7 +17,7 @@ from numba import njit
 from .._validation import check_memory
 from ..solvers._ldl import LDLFactor
 
-__all__ = ["COEFF_RANGE", "extended_lu_solve"]
+__all__ = ["COEFF_RANGE", "coefficients_in_range", "extended_lu_solve"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -157,10 +157,16 @@ def _in_range(values: np.ndarray) -> bool:
     return lo == np.inf or (lo >= COEFF_RANGE[0] and hi <= COEFF_RANGE[1])
 
 
+def coefficients_in_range(*arrays: np.ndarray) -> bool:
+    """Whether every non-zero entry of ``arrays`` lies in :data:`COEFF_RANGE`
+    (in magnitude), where the extended substitutions are exact to rounding."""
+    return all(_in_range(a) for a in arrays)
+
+
 def _extended_ldl_solve(f, b: np.ndarray) -> np.ndarray | None:
     """:func:`extended_lu_solve` for an :class:`LDLFactor`: ``L z = P b``,
     then ``x = L^{-T} D^{-1} z``, both in the extended range."""
-    if not (_in_range(b) and _in_range(f.data) and _in_range(f.diagonal)):
+    if not coefficients_in_range(b, f.data, f.diagonal):
         return None
     a = np.ascontiguousarray(b[f.order])
     ex = np.zeros(a.size, dtype=np.int64)

@@ -15,7 +15,7 @@ from ..solvers._direct import cached_factorization
 from ..solvers._ldl import LDLFactor
 from ..solvers.nested_dissection import goal_depth, goal_depth_nd, goal_order, solve_network_nd
 from ._decay import SHALLOW_SHARE, shallow_share
-from ._extended import extended_lu_solve
+from ._extended import coefficients_in_range, extended_lu_solve
 from ._field import RobustField, goal_conductance
 from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
 from ._multigrid import multigrid_levels
@@ -65,11 +65,14 @@ MG_SHALLOW_MIN = 65536
 ORDER_FILL = 24
 
 
-def corridor_order(net: Network, seeds: np.ndarray) -> np.ndarray:
+def corridor_order(net: Network, seeds: np.ndarray, *,
+                   search: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """An elimination order of the unknowns for the direct solve of a grid
     of corridors (:class:`~resistgrid.solvers._ldl.LDLFactor`): farthest
     from the goal first (the cells no goal reaches before them), by
-    breadth-first steps through the unknowns.
+    breadth-first steps through the unknowns (``search``:
+    :func:`~resistgrid.solvers.nested_dissection.goal_order` of ``seeds``,
+    if already made).
 
     Examples
     --------
@@ -79,17 +82,24 @@ def corridor_order(net: Network, seeds: np.ndarray) -> np.ndarray:
     >>> corridor_order(net, net.unknown & (goal_conductance(net).reshape(net.shape) > 0))
     array([3, 2, 1, 0])
     """
-    queue, _ = goal_order(net.unknown, seeds, net.periodic)
+    queue, _ = goal_order(net.unknown, seeds, net.periodic) if search is None else search
     rows = net.index_map[queue]
     reached = np.zeros(net.n_unknowns, dtype=bool)
     reached[rows] = True
     return np.concatenate([np.flatnonzero(~reached), rows[::-1]])
 
 
-def _corridor_factor(net: Network, A, seeds: np.ndarray):
+def _corridor_factor(net: Network, A, seeds: np.ndarray, search=None):
     """:class:`~resistgrid.solvers._ldl.LDLFactor` in the corridor order, or
-    None where it would fill in beyond :data:`ORDER_FILL`."""
-    return LDLFactor.within(A, corridor_order(net, seeds), ORDER_FILL * A.shape[0])
+    None where it would fill in beyond :data:`ORDER_FILL`, or where an
+    entry of its factors lies outside what the extended substitutions read
+    exactly (:data:`~resistgrid.precision._extended.COEFF_RANGE`: fill that
+    joins two cells along a long chain of cells eliminated before them
+    underflows), so that SuperLU's order serves instead."""
+    f = LDLFactor.within(A, corridor_order(net, seeds, search=search), ORDER_FILL * A.shape[0])
+    # an M-matrix's factors do not cancel: an entry of L that is 0 underflowed
+    ok = f is not None and coefficients_in_range(f.data, f.diagonal) and f.data.all()
+    return f if ok else None
 
 
 def mean_degree(net: Network) -> float:
@@ -265,7 +275,8 @@ def solve_robust(
         conn = goal_connected(net).ravel()[unk]
         flat = net.ndim == 2 and not any(net.periodic)
         seeds = seed_cells(net, bu)
-        # SuperLU in the corridor order where auto sends a grid of corridors to it
+        search = None
+        # the corridor order where auto sends a grid of corridors to a direct solve
         deep = (factorization == "auto" and net.ndim >= 3 and net.cache.lu is None
                 and corridors(net, seeds))
         use_mg = factorization == "multigrid" or (
@@ -276,8 +287,9 @@ def solve_robust(
         if factorization == "auto":
             use_nd = net.cache.lu is None and flat
             if use_nd and scheme == "extended" and nu >= MG_SHALLOW_MIN:
-                # one search gives the depth in steps and the estimate
-                share, far = shallow_share(net, seeds, goal_g=goal_g)
+                # one search gives the depth in steps, the estimate and the corridor order
+                search = goal_order(net.unknown, seeds, net.periodic)
+                share, far = shallow_share(net, seeds, goal_g=goal_g, search=search)
                 if share >= SHALLOW_SHARE:
                     use_nd, use_mg = False, True
                 else:
@@ -299,7 +311,7 @@ def solve_robust(
             used = "nested-dissection"
         else:
             if deep:
-                net.cache.lu = _corridor_factor(net, A, seeds)
+                net.cache.lu = _corridor_factor(net, A, seeds, search)
             lu = cached_factorization(A, net.cache, net.ndim)
             x = lu.solve(bu)
             used = "ldl" if isinstance(lu, LDLFactor) else "superlu"
@@ -313,7 +325,7 @@ def solve_robust(
             if scheme == "extended" and not reached:
                 if use_nd and net.cache.lu is None:
                     # the dissection fell below float64's range: a maze
-                    net.cache.lu = _corridor_factor(net, A, seeds)
+                    net.cache.lu = _corridor_factor(net, A, seeds, search)
                 lu = cached_factorization(A, net.cache, net.ndim)
                 Lr = extended_lu_solve(lu, bu)
                 if use_nd:

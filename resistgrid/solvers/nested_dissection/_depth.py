@@ -53,50 +53,11 @@ def goal_depth(unk, seeds):
 
 
 
-@njit(**JIT)
-def _depth_nd(unk, seeds, shape, periodic):  # pragma: no cover - compiled
-    size = unk.size
-    nd = shape.size
-    strides = np.ones(nd, np.int64)
-    for a in range(nd - 2, -1, -1):
-        strides[a] = strides[a + 1] * shape[a + 1]
-    dist = np.full(size, -1, np.int64)
-    queue = np.empty(size, np.int64)
-    n = 0
-    for c in range(size):
-        if seeds[c] and unk[c]:
-            dist[c] = 0
-            queue[n] = c
-            n += 1
-    far = -1 if n == 0 else 0
-    head = 0
-    while head < n:
-        c = queue[head]
-        head += 1
-        for a in range(nd):
-            i = (c // strides[a]) % shape[a]
-            for s in (-1, 1):
-                j = i + s
-                if j < 0 or j >= shape[a]:
-                    if not periodic[a]:
-                        continue
-                    j = j % shape[a]
-                e = c + (j - i) * strides[a]
-                if unk[e] and dist[e] < 0:
-                    dist[e] = dist[c] + 1
-                    far = max(far, dist[e])
-                    queue[n] = e
-                    n += 1
-    return far
-
-
 def goal_depth_nd(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> int:
     """:func:`goal_depth` on a grid of any dimension, periodic axes wrapping
     (2n-neighbour breadth-first search through the unknowns)."""
-    unk = np.ascontiguousarray(unk, dtype=bool)
-    per = np.zeros(unk.ndim, bool) if periodic is None else np.asarray(periodic, bool)
-    return int(_depth_nd(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
-                         np.asarray(unk.shape, np.int64), per))
+    queue, hops = goal_order(unk, seeds, periodic)
+    return int(hops[queue[-1]]) if queue.size else -1
 
 
 @njit(**JIT)
