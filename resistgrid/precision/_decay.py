@@ -1,6 +1,6 @@
 """A cheap estimate of how deep :math:`\\ln u` falls, cell by cell, from the
-geometry alone: what ``factorization="auto"`` reads to tell a grid that one
-multigrid level resolves almost whole from one that needs a direct solve."""
+geometry alone: what ``factorization="auto"`` reads to tell a large 2-D grid
+that a few multigrid levels resolve from one that needs a direct solve."""
 
 from __future__ import annotations
 
@@ -15,8 +15,9 @@ from ._field import goal_conductance
 __all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_share"]
 
 #: A cell counts as shallow where the estimate puts ``u`` above
-#: ``10**-SHALLOW_DECADES`` (the estimate overstates the depth by 1.2-1.5x on
-#: the shared maps, and a multigrid level accepts the cells above 1e-12).
+#: ``10**-SHALLOW_DECADES`` (a multigrid level accepts the cells above
+#: 1e-12, and the estimate overstates the depth: its share above 1e-16
+#: tracks the solved share above 1e-12 on the shared maps).
 SHALLOW_DECADES = 16.0
 #: The share of the goal-connected cells that must be shallow before
 #: ``factorization="auto"`` takes the multigrid levels on a large 2-D grid.

@@ -150,8 +150,8 @@ class LDLFactor:
     solve along the tree paths of row :math:`k` of :math:`A`.  The work is
     the sum of the squared column counts, so on a maze ordered from its dead
     ends inwards (:func:`resistgrid.precision.corridor_order`), whose columns
-    hold about ten entries, it factors 209,262 unknowns in a few hundredths of
-    a second.  For an M-matrix :math:`L` has non-positive off-diagonal
+    hold about five entries, it factors maze512-4-0's 209,262 unknowns in
+    0.03 s (SuperLU: 0.25 s in its minimum-degree order).  For an M-matrix :math:`L` has non-positive off-diagonal
     entries and :math:`D > 0`, so both substitutions add terms of one sign.
 
     Examples
