@@ -445,9 +445,10 @@ def part_worlds(args, rng):
           "iterations; the multigrid drives the residual to 1e-14 there); 'plain at "
           "1e-10': `method='multigrid'`, its tolerance 1e-10 and no further; robust: "
           "`rg.solve_robust` (its route and levels: multigrid levels, or for the trees of "
-          "corridors the extended substitutions through L D L^T in the corridor order); valid: the share of sampled "
-          "goal-connected starts with a descent whose streamline reaches the goal (with "
-          "--every-cell, also of every goal-connected cell, and the time of that check); reach: "
+          "corridors the extended substitutions through L D L^T in the corridor order); "
+          "valid: the share of sampled goal-connected starts with a descent whose "
+          "streamline reaches the goal (with --every-cell, also of every goal-connected "
+          "cell, and the time of that check); reach: "
           "40 streamlines of the robust field and their time; peak memory of the process "
           "so far (GiB). The three solves are timed twice, interleaved, and the better of "
           "each kept.\n")

@@ -151,8 +151,9 @@ class LDLFactor:
     the sum of the squared column counts, so on a maze ordered from its dead
     ends inwards (:func:`resistgrid.precision.corridor_order`), whose columns
     hold about five entries, it factors maze512-4-0's 209,262 unknowns in
-    0.03 s (SuperLU: 0.25 s in its minimum-degree order).  For an M-matrix :math:`L` has non-positive off-diagonal
-    entries and :math:`D > 0`, so both substitutions add terms of one sign.
+    0.03 s (SuperLU: 0.25 s in its minimum-degree order).  For an M-matrix
+    :math:`L` has non-positive off-diagonal entries and :math:`D > 0`, so both
+    substitutions add terms of one sign.
 
     Examples
     --------
