@@ -401,6 +401,21 @@ def test_missing_image_names_yaml_line_and_path():
         rg.load_map(f)
 
 
+def test_an_image_name_too_long_for_the_file_system_is_a_map_error(tmp_path):
+    """The operating system refuses to look up a 5,000-character name
+    (ENAMETOOLONG): the yaml's error names the line, shortened."""
+    f = tmp_path / "long.yaml"
+    f.write_text(f"image: {'m' * 5000}.pgm\n" + "".join(
+        ln + "\n" for ln in ROS_KEYS.splitlines() if not ln.startswith("image:")))
+    with raises_at(MapFormatError, f, 1, r"image 'm+\.\.\.' cannot be looked up") as info:
+        rg.load_map(f)
+    assert len(str(info.value)) < 400
+    # and a map path of that length given directly
+    with pytest.raises(MapFormatError, match="cannot be looked up as a map file") as info:
+        rg.load_map(tmp_path / ("m" * 5000 + ".map"))
+    assert len(str(info.value)) < 400
+
+
 @pytest.mark.parametrize("key", ["image", "resolution", "origin", "occupied_thresh",
                                  "free_thresh"])
 def test_missing_required_key(tmp_path, key):

@@ -44,9 +44,15 @@ def existing_file(path, what: str = "map") -> Path:
     except TypeError:
         raise ParameterError(f"path must be a str or os.PathLike naming a {what} file; "
                         f"got {type(path).__name__}") from None
-    if not p.exists():
+    try:
+        exists, regular = p.exists(), p.is_file()
+    except OSError as exc:  # a name too long for the file system, say
+        name = str(p) if len(str(p)) <= 200 else show(str(p), 120)
+        raise MapFormatError(f"{name}: cannot be looked up as a {what} file "
+                             f"({exc.strerror or type(exc).__name__})") from None
+    if not exists:
         raise MapFormatError(f"{p}: no such {what} file")
-    if not p.is_file():
+    if not regular:
         raise MapFormatError(f"{p}: not a regular file (expected a {what} file)")
     return p
 

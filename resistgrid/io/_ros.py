@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._text import show
 from .._validation import check_choice
 from ..exceptions import GridError, ParameterError
 from ..grid import FREE, OBSTACLE
@@ -248,9 +249,15 @@ def ros_params(path: Path, doc: dict, lines: dict[str, int]) -> dict:
     img = Path(image.strip())
     if not img.is_absolute():
         img = path.parent / img
-    if not img.is_file():
-        why = "is not a regular file" if img.exists() else "does not exist"
-        raise fail(path, f"image {image!r} {why} (looked for {img})", lines.get("image"))
+    try:
+        found = img.is_file()
+        why = "" if found else ("is not a regular file" if img.exists() else "does not exist")
+    except OSError as exc:  # a name too long for the file system, say
+        found, why = False, f"cannot be looked up ({exc.strerror or type(exc).__name__})"
+    if not found:
+        where = str(img) if len(str(img)) <= 200 else show(str(img), 120)
+        raise fail(path, f"image {show(image, 80)} {why} (looked for {where})",
+                   lines.get("image"))
     params["image"] = img
     params["image_line"] = lines.get("image")
     return params
