@@ -165,3 +165,65 @@ def test_four_link_cspace():
     assert g.ndim == 4 and (g.labels == rg.GOAL).any()
     m, _ = agree(g)
     assert m.info["factorization"].startswith("multigrid")
+
+
+
+def pockets(periodic=(False, False)):
+    """A hub round the goal and rooms of 8 x 11 cells, each at the end of its
+    own 1-cell corridor of 28 cells (u falls about 0.268 a cell along it, so
+    every room lies below a level's threshold): four rooms, or with a
+    periodic second axis three, the east one across the seam."""
+    lab = np.full((96, 96), rg.OBSTACLE, np.int8)
+    lab[36:60, 36:60] = rg.FREE
+    lab[8:36, 48] = lab[60:88, 48] = lab[48, 60:88] = rg.FREE  # north, south, east corridors
+    lab[0:8, 43:54] = lab[88:96, 43:54] = rg.FREE
+    if periodic[1]:
+        lab[48, 88:90] = rg.FREE
+        lab[43:54, 90:96] = lab[43:54, 0:2] = rg.FREE
+    else:
+        lab[48, 8:36] = rg.FREE  # west corridor
+        lab[43:54, 0:8] = lab[43:54, 88:96] = rg.FREE
+    lab[48, 48] = rg.GOAL
+    return rg.Grid(lab, periodic=periodic)
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (False, True)])
+def test_components_of_the_cells_left_solve_on_their_own_boxes(periodic):
+    """After level 1 each room is a component of its own: each is solved on
+    its own box (a window of the grid), and ln u agrees with SuperLU's."""
+    g = pockets(periodic)
+    net = build_network(g)
+    conn = goal_connected(net) & net.unknown
+    log_u, _, info = multigrid_levels(net, conn, superlu_rest=40)
+    s = rg.solve_robust(g, factorization="superlu")
+    fin = np.isfinite(s.log_u)
+    np.testing.assert_array_equal(np.isfinite(log_u), fin)
+    assert np.abs(log_u[fin] - s.log_u[fin]).max() <= LOG_TOL
+    rooms = 3 if periodic[1] else 4
+    assert info["windows"] == rooms and len(info["iterations"]) == 1 + rooms
+    assert log_u[fin].min() / np.log(10) < -20
+    # the same without windows (every box too large a share of the grid)
+    import resistgrid.precision._multigrid as mgmod
+    share = mgmod.MG_WINDOW_SHARE
+    try:
+        mgmod.MG_WINDOW_SHARE = 0.0
+        whole, _, info0 = multigrid_levels(net, conn, superlu_rest=40)
+    finally:
+        mgmod.MG_WINDOW_SHARE = share
+    assert info0["windows"] == 0 and len(info0["iterations"]) == 2
+    assert np.abs(whole[fin] - log_u[fin]).max() <= LOG_TOL
+
+
+def test_small_components_go_to_superlu_at_once():
+    """Rooms of at most ``superlu_rest`` cells are finished by SuperLU right
+    after the level that leaves them, with no level of their own."""
+    g = pockets()
+    net = build_network(g)
+    conn = goal_connected(net) & net.unknown
+    log_u, sizes, info = multigrid_levels(net, conn, superlu_rest=400)
+    s = rg.solve_robust(g, factorization="superlu")
+    fin = np.isfinite(s.log_u)
+    assert np.abs(log_u[fin] - s.log_u[fin]).max() <= LOG_TOL
+    assert len(info["iterations"]) == 1 and info["windows"] == 0
+    # the four rooms (8 x 11 cells each) and what their corridors leave, all at once
+    assert sizes == [int(conn.sum()), info["superlu"]] and info["superlu"] >= 4 * 88

@@ -9,7 +9,11 @@ above :data:`MG_THRESHOLD` of it.  Where progress stalls (a tree of long
 corridors, which falls a fixed factor per cell and would need a level every
 few dozen cells, :data:`MG_MAX_LEVELS`) or few cells are left
 (:data:`MG_SUPERLU_REST`), those cells are solved at once with SuperLU's
-factors and the extended-range substitutions.
+factors and the extended-range substitutions.  After each level the cells
+left fall into connected components, which the resolved cells between them
+keep apart: the small ones go to SuperLU at once, and one whose box is a
+small part of the grid (:data:`MG_WINDOW_SHARE`) goes on by levels on that
+box alone (:func:`resistgrid.network.window_network`).
 """
 
 from __future__ import annotations
@@ -18,18 +22,20 @@ import dataclasses
 import warnings
 
 import numpy as np
+from scipy import ndimage
 
+from ..connectivity import components
 from ..exceptions import ConvergenceWarning
 from ..grid import GOAL
-from ..network import Network
+from ..network import Network, window_network
 from ..network._network import SolverCache
 from ..solvers._direct import factorize
 from ..solvers.multigrid import solve_multigrid
 from ._extended import extended_lu_solve
 from ._levels import level_scheme
 
-__all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_SUPERLU_REST", "MG_THRESHOLD", "conducting_dilation",
-           "multigrid_levels", "u_network"]
+__all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_SUPERLU_REST", "MG_THRESHOLD", "MG_WINDOW_SHARE",
+           "conducting_dilation", "multigrid_levels", "u_network"]
 
 #: A multigrid level accepts the cells whose value exceeds this fraction of
 #: its boundary data (the float64 solve keeps ~1e-15 of it: the accepted
@@ -46,6 +52,11 @@ MG_SUPERLU_REST = {2: 65536, 3: 8192}
 #: A level whose solve stops above this relative residual raises its own
 #: acceptance threshold to this many times its residual.
 _MARGIN = 1e3
+#: After a level, a component of the cells left whose box (with a one-cell
+#: frame) holds at most this share of the grid's cells is solved on that box
+#: alone: the later levels of a map whose unresolved cells lie in a few
+#: regions cost those regions, not the grid.
+MG_WINDOW_SHARE = 0.75
 
 
 def u_network(net: Network, fixed: np.ndarray, v_fixed: np.ndarray, *,
@@ -103,10 +114,13 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     -------
     log_u : ndarray of the grid's shape
     sizes : list of int
-        Unknowns of every level (the last one SuperLU's where it took over).
+        Unknowns of every multigrid level in the order they ran (a
+        component's levels on its own box among them), then, where SuperLU
+        took over, the unknowns it finished (all its solves together).
     info : dict
-        ``iterations`` (per multigrid level) and ``superlu`` (the unknowns
-        SuperLU finished, 0 if none).
+        ``iterations`` (per multigrid level), ``superlu`` (the unknowns
+        SuperLU finished, 0 if none) and ``windows`` (the components solved
+        on their own boxes).
 
     Notes
     -----
@@ -130,46 +144,116 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     >>> bool(log_u[net.unknown].min() / np.log(10) < -40)      # far below one level's reach
     True
     """
-    shape = net.shape
     goal = net.fixed & (net.labels == GOAL)
-    log_u = np.full(shape, -np.inf)
+    log_u = np.full(net.shape, -np.inf)
     log_u[goal] = 0.0
-    R = conn.copy()
-    v = goal.astype(np.float64)
-    offset = 0.0
-    sizes: list[int] = []
-    its: list[int] = []
-    start = None
     small = MG_SUPERLU_REST[min(max(net.ndim, 2), 3)] if superlu_rest is None else superlu_rest
-    while R.any():
-        if len(its) >= max_levels or (its and R.sum() <= small):
-            break
-        first = not sizes
-        sub = u_network(net, ~R, v, share_cache=first and R.sum() == net.unknown.sum())
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            y, info = solve_multigrid(sub, tol=1e-13, maxiter=80, floor=MG_FLOOR,
-                                      workers=workers, x0=start)
-        tau = max(threshold, _MARGIN * info["history"][-1])
-        acc = R & (y > tau)
-        sizes.append(int(R.sum()))
-        its.append(int(info["iterations"]))
-        if not acc.any():
-            break
-        log_u[acc] = np.log(y[acc]) + offset
-        R &= ~acc
-        if not R.any():
-            break
-        v, new = _boundary_data(net, log_u, R)
-        # the level's own values below its threshold, rescaled, start the next one
-        with np.errstate(under="ignore", over="ignore"):
-            start = np.where(R, np.clip(y, 0.0, None) * np.exp(offset - new), 0.0)
-        offset = new
-    rest = int(R.sum())
-    if rest:
-        _superlu_rest(net, log_u, R)
-        sizes.append(rest)
-    return log_u, sizes, {"iterations": its, "superlu": rest}
+    run = _Run(threshold=threshold, workers=workers, max_levels=max_levels, small=small)
+    run.levels(net, conn.copy(), goal.astype(np.float64), 0.0, None, log_u, whole=True)
+    sizes = run.sizes + ([run.superlu] if run.superlu else [])
+    return log_u, sizes, {"iterations": run.its, "superlu": run.superlu,
+                          "windows": run.windows}
+
+
+@dataclasses.dataclass
+class _Run:
+    """One :func:`multigrid_levels` call: its options and what it has done."""
+
+    threshold: float
+    workers: int
+    max_levels: int
+    small: int
+    sizes: list = dataclasses.field(default_factory=list)
+    its: list = dataclasses.field(default_factory=list)
+    superlu: int = 0
+    windows: int = 0
+
+    def levels(self, net: Network, R: np.ndarray, v: np.ndarray, offset: float, start,
+               log_u: np.ndarray, *, whole: bool = False) -> None:
+        """Fill ``log_u`` on ``R`` (in place), level by level, from the
+        boundary data ``v`` (``u`` over ``exp(offset)``; ``start``: the
+        last level's values on that scale, or None)."""
+        first = True
+        while R.any():
+            if len(self.its) >= self.max_levels or (self.its and R.sum() <= self.small):
+                break
+            if not first:
+                R = self._split(net, R, offset, start, log_u)
+                if not R.any():
+                    return
+            first = False
+            sub = u_network(net, ~R, v, share_cache=whole and not self.its
+                            and R.sum() == net.unknown.sum())
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                y, info = solve_multigrid(sub, tol=1e-13, maxiter=80, floor=MG_FLOOR,
+                                          workers=self.workers, x0=start)
+            tau = max(self.threshold, _MARGIN * info["history"][-1])
+            acc = R & (y > tau)
+            self.sizes.append(int(R.sum()))
+            self.its.append(int(info["iterations"]))
+            if not acc.any():
+                break
+            log_u[acc] = np.log(y[acc]) + offset
+            R &= ~acc
+            if not R.any():
+                return
+            v, new = _boundary_data(net, log_u, R)
+            # the level's own values below its threshold, rescaled, start the next one
+            with np.errstate(under="ignore", over="ignore"):
+                start = np.where(R, np.clip(y, 0.0, None) * np.exp(offset - new), 0.0)
+            offset = new
+        if R.any():
+            self.superlu += int(R.sum())
+            _superlu_rest(net, log_u, R)
+
+    def _split(self, net: Network, R: np.ndarray, offset: float, start: np.ndarray,
+               log_u: np.ndarray) -> np.ndarray:
+        """Finish the components of ``R`` that need no more of this grid: the
+        small ones with SuperLU, those whose box is a small part of the grid
+        by levels on that box alone.  Returns the cells left to this grid's
+        levels."""
+        ncomp, lab = components(R, net.g, periodic=net.periodic)
+        if ncomp == 1 and R.sum() > self.small:
+            box = _box(net, ndimage.find_objects(lab + 1)[0])
+            if _volume(box) > MG_WINDOW_SHARE * net.size:
+                return R
+        count = np.bincount(lab[R], minlength=ncomp)
+        boxes = ndimage.find_objects(lab + 1)
+        left = R.copy()
+        few = R & (count <= self.small)[np.maximum(lab, 0)]
+        if few.any():
+            self.superlu += int(few.sum())
+            w = _box(net, ndimage.find_objects(few.astype(np.int8))[0])
+            win, where = window_network(net, np.zeros(net.shape), *w)
+            _superlu_rest(win, log_u[where], few[where])
+            left &= ~few
+        for c in np.flatnonzero(count > self.small):
+            w = _box(net, boxes[c])
+            if _volume(w) > MG_WINDOW_SHARE * net.size:
+                continue
+            win, where = window_network(net, np.zeros(net.shape), *w)
+            Rw = lab[where] == c
+            lw = log_u[where]  # a view: the window's levels write through
+            vw, new = _boundary_data(win, lw, Rw)
+            with np.errstate(under="ignore", over="ignore"):
+                sw = np.where(Rw, start[where] * np.exp(offset - new), 0.0)
+            self.windows += 1
+            self.levels(win, Rw, vw, new, sw, lw)
+            left &= lab != c
+        return left
+
+
+def _box(net: Network, sl: tuple) -> tuple[list[int], list[int]]:
+    """The bounds of the box ``sl`` (slices), whole along periodic axes."""
+    lo = [0 if p else s.start for s, p in zip(sl, net.periodic)]
+    hi = [n if p else s.stop for s, n, p in zip(sl, net.shape, net.periodic)]
+    return lo, hi
+
+
+def _volume(box) -> int:
+    """Cells of a box and the one-cell frame around it."""
+    return int(np.prod([h - lo + 2 for lo, h in zip(*box)]))
 
 
 def _boundary_data(net: Network, log_u: np.ndarray, R: np.ndarray):
