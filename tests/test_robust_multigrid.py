@@ -227,3 +227,36 @@ def test_small_components_go_to_superlu_at_once():
     assert len(info["iterations"]) == 1 and info["windows"] == 0
     # the four rooms (8 x 11 cells each) and what their corridors leave, all at once
     assert sizes == [int(conn.sum()), info["superlu"]] and info["superlu"] >= 4 * 88
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**16), ndim=st.sampled_from([2, 3]), room=st.integers(2, 6),
+       bc=st.sampled_from(["dirichlet", "neumann"]), wrap=st.booleans(),
+       rest=st.integers(0, 60), share=st.sampled_from([0.3, 0.75, 1.0]))
+def test_property_split_levels_match_superlu(seed, ndim, room, bc, wrap, rest, share):
+    """With few cells handed to SuperLU (``superlu_rest``) the cells left split
+    into components after every level, small ones to SuperLU, others onto
+    boxes of their own, on random rooms with a random goal (a periodic first
+    axis or not): ln u as SuperLU's extended substitutions have it."""
+    rng = np.random.default_rng(seed)
+    n = 40 if ndim == 2 else 14
+    g = rg.gallery.rooms((n,) * ndim, room=room, seed=seed)
+    labels = g.labels.copy()
+    labels[labels == rg.GOAL] = rg.FREE
+    free = np.argwhere(labels == rg.FREE)
+    labels[tuple(free[rng.integers(len(free))])] = rg.GOAL
+    grid = rg.Grid(labels, periodic=(wrap,) + (False,) * (ndim - 1))
+    net = build_network(grid, bc=bc)
+    conn = goal_connected(net) & net.unknown
+    import resistgrid.precision._multigrid as mgmod
+    old = mgmod.MG_WINDOW_SHARE
+    try:
+        mgmod.MG_WINDOW_SHARE = share
+        log_u, sizes, info = multigrid_levels(net, conn, superlu_rest=rest)
+    finally:
+        mgmod.MG_WINDOW_SHARE = old
+    s = rg.solve_robust(grid, bc=bc, factorization="superlu")
+    fin = np.isfinite(s.log_u)
+    np.testing.assert_array_equal(np.isfinite(log_u), fin)
+    assert np.abs(log_u[fin] - s.log_u[fin]).max() <= LOG_TOL
+    assert info["superlu"] == (sizes[-1] if info["superlu"] else 0)
