@@ -10,7 +10,13 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 import resistgrid as rg
-from resistgrid.connectivity import anchors, components, edge_components, goal_connected
+from resistgrid.connectivity import (
+    anchors,
+    component_boxes,
+    components,
+    edge_components,
+    goal_connected,
+)
 from resistgrid.connectivity._graph import graph_anchors, graph_components
 from resistgrid.connectivity._kernels import grid3, grid_components
 from resistgrid.network._assembly import free_edges
@@ -127,6 +133,23 @@ def test_public_components_agree_with_the_graph_in_any_dimension(nd, seed):
     for x, y in zip(anchors(fixed, vf, g, periodic=periodic),
                     graph_anchors(fixed, vf, g, periodic)):
         np.testing.assert_array_equal(x, y)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 4), st.integers(0, 2**32 - 1))
+def test_component_boxes_are_the_sizes_and_bounding_boxes_of_the_labels(nd, seed):
+    """Against bincount and ``ndimage.find_objects`` (any number of axes)."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(n) for n in rng.integers(1, 9, nd))
+    mask = rng.random(shape) < 0.6
+    ncomp, labels = components(mask, periodic=bool(rng.random() < 0.5))
+    sizes, lo, hi = component_boxes(labels, ncomp)
+    np.testing.assert_array_equal(sizes, np.bincount(labels[mask], minlength=ncomp))
+    for c, sl in enumerate(ndimage.find_objects(labels + 1)):
+        assert [(s.start, s.stop) for s in sl] == list(zip(lo[c], hi[c]))
+    assert len(ndimage.find_objects(labels + 1)) == ncomp
 
 
 def test_edge_components_number_nodes_in_order():

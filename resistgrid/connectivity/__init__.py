@@ -15,7 +15,8 @@ pass each over the pairs), more axes through a sparse graph and
   conducting free edges joins to a goal (the graph side of the no-path
   decision);
 * :func:`edge_components` -- components of a graph given by its edges (a
-  netlist's nodes).
+  netlist's nodes);
+* :func:`component_boxes` -- every component's size and bounding box.
 
 Components are numbered 0, 1, ... in the order of their first cell (C
 order), and cells outside the mask are labelled -1.
@@ -29,9 +30,10 @@ import numpy.typing as npt
 from .._validation import check_per_axis
 from ..grid import FREE, GOAL
 from ._graph import edge_components, graph_anchors, graph_components
+from ._kernels import component_boxes as _component_boxes
 from ._kernels import grid3, grid_anchors, grid_components
 
-__all__ = ["anchors", "components", "edge_components", "goal_connected"]
+__all__ = ["anchors", "component_boxes", "components", "edge_components", "goal_connected"]
 
 
 def _view(shape: tuple[int, ...], periodic: tuple[bool, ...], conductances):
@@ -91,6 +93,40 @@ def components(
         shape3, per3, gs = _view(mask.shape, per, conductances)
         ncomp, comp = grid_components(np.ascontiguousarray(~mask).reshape(shape3), *gs, *per3)
     return int(ncomp), comp.reshape(mask.shape)
+
+
+def component_boxes(labels: np.ndarray, ncomp: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every component's number of cells and bounding box, in one pass.
+
+    Parameters
+    ----------
+    labels : int ndarray, any number of axes
+        Component labels ``0 .. ncomp - 1``, -1 outside every component
+        (as :func:`components` gives them).
+    ncomp : int
+        The number of components.
+
+    Returns
+    -------
+    sizes : ndarray of int64, shape (ncomp,)
+    lo, hi : ndarrays of int64, shape (ncomp, ndim)
+        The first and one-past-last index of each component's cells along
+        every axis (a box that does not wrap, also on a periodic grid).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from resistgrid.connectivity import component_boxes, components
+    >>> mask = np.array([[1, 1, 0, 0], [0, 0, 0, 1], [1, 0, 0, 1]], bool)
+    >>> sizes, lo, hi = component_boxes(*components(mask)[::-1])
+    >>> sizes.tolist(), lo.tolist(), hi.tolist()
+    ([2, 2, 1], [[0, 0], [1, 3], [2, 0]], [[1, 2], [3, 4], [3, 1]])
+    """
+    labels = np.asarray(labels)
+    if labels.dtype != np.int64:
+        labels = labels.astype(np.int64)
+    shape = np.asarray(labels.shape if labels.ndim else (1,), dtype=np.int64)
+    return _component_boxes(np.ascontiguousarray(labels).reshape(-1), shape, int(ncomp))
 
 
 def anchors(

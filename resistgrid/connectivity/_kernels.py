@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["component_extrema", "grid3", "grid_anchors", "grid_components"]
+__all__ = ["component_boxes", "component_extrema", "grid3", "grid_anchors", "grid_components"]
 
 _opts = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -178,3 +178,34 @@ def component_extrema(comp, mask, vmin, vmax, ncomp):
         if vmax[i] > cmax[c]:
             cmax[c] = vmax[i]
     return cmin, cmax, sizes
+
+
+@njit(**_opts)
+def component_boxes(comp, shape, ncomp):
+    """Per component of the flat C-order ``comp`` (-1: no component) of a
+    grid of ``shape``: its cells, and the first and one-past-last index of
+    its cells along every axis (its bounding box), in one pass."""
+    nd = shape.shape[0]
+    sizes = np.zeros(ncomp, dtype=np.int64)
+    lo = np.empty((ncomp, nd), dtype=np.int64)
+    hi = np.zeros((ncomp, nd), dtype=np.int64)
+    for c in range(ncomp):
+        for a in range(nd):
+            lo[c, a] = shape[a]
+    idx = np.zeros(nd, dtype=np.int64)
+    for i in range(comp.size):
+        c = comp[i]
+        if c >= 0:
+            sizes[c] += 1
+            for a in range(nd):
+                if idx[a] < lo[c, a]:
+                    lo[c, a] = idx[a]
+                if idx[a] + 1 > hi[c, a]:
+                    hi[c, a] = idx[a] + 1
+        a = nd - 1  # the next cell's index, C order
+        idx[a] += 1
+        while a > 0 and idx[a] == shape[a]:
+            idx[a] = 0
+            a -= 1
+            idx[a] += 1
+    return sizes, lo, hi

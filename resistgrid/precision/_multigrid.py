@@ -11,9 +11,10 @@ few dozen cells, :data:`MG_MAX_LEVELS`) or few cells are left
 (:data:`MG_SUPERLU_REST`), those cells are solved at once with SuperLU's
 factors and the extended-range substitutions.  After each level the cells
 left fall into connected components, which the resolved cells between them
-keep apart: the small ones go to SuperLU at once, and one whose box is a
-small part of the grid (:data:`MG_WINDOW_SHARE`) goes on by levels on that
-box alone (:func:`resistgrid.network.window_network`).
+keep apart: one whose box is a small part of the grid (:data:`MG_WINDOW_SHARE`)
+goes on by levels on that box alone (:func:`resistgrid.network.window_network`),
+and where no large component is left to the grid the small ones go to SuperLU
+at once.
 """
 
 from __future__ import annotations
@@ -22,9 +23,8 @@ import dataclasses
 import warnings
 
 import numpy as np
-from scipy import ndimage
 
-from ..connectivity import components
+from ..connectivity import component_boxes
 from ..exceptions import ConvergenceWarning
 from ..grid import GOAL
 from ..network import Network, window_network
@@ -55,7 +55,7 @@ _MARGIN = 1e3
 #: After a level, a component of the cells left whose box (with a one-cell
 #: frame) holds at most this share of the grid's cells is solved on that box
 #: alone: the later levels of a map whose unresolved cells lie in a few
-#: regions cost those regions, not the grid.
+#: regions cost those regions' boxes, not the grid's.
 MG_WINDOW_SHARE = 0.75
 
 
@@ -177,13 +177,17 @@ class _Run:
         while R.any():
             if len(self.its) >= self.max_levels or (self.its and R.sum() <= self.small):
                 break
-            if not first:
-                R = self._split(net, R, offset, start, log_u)
-                if not R.any():
-                    return
-            first = False
             sub = u_network(net, ~R, v, share_cache=whole and not self.its
                             and R.sum() == net.unknown.sum())
+            if not first:
+                # the level's network labels the components of R (its non-fixed cells)
+                left = self._split(net, R, sub.connectivity, offset, start, log_u)
+                if left is not R:
+                    R = left
+                    if not R.any():
+                        return
+                    sub = u_network(net, ~R, v)
+            first = False
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 y, info = solve_multigrid(sub, tol=1e-13, maxiter=80, floor=MG_FLOOR,
@@ -207,32 +211,36 @@ class _Run:
             self.superlu += int(R.sum())
             _superlu_rest(net, log_u, R)
 
-    def _split(self, net: Network, R: np.ndarray, offset: float, start: np.ndarray,
+    def _split(self, net: Network, R: np.ndarray, conn, offset: float, start: np.ndarray,
                log_u: np.ndarray) -> np.ndarray:
-        """Finish the components of ``R`` that need no more of this grid: the
-        small ones with SuperLU, those whose box is a small part of the grid
-        by levels on that box alone.  Returns the cells left to this grid's
-        levels."""
-        ncomp, lab = components(R, net.g, periodic=net.periodic)
-        if ncomp == 1 and R.sum() > self.small:
-            box = _box(net, ndimage.find_objects(lab + 1)[0])
-            if _volume(box) > MG_WINDOW_SHARE * net.size:
-                return R
-        count = np.bincount(lab[R], minlength=ncomp)
-        boxes = ndimage.find_objects(lab + 1)
+        """Finish the components of ``R`` (``conn``: the connectivity of a
+        network whose non-fixed cells are ``R``) that need no more of this
+        grid: those whose box is a small part of it by levels on that box
+        alone and, where that leaves no large component on the grid, the
+        small ones with SuperLU.  Returns the cells left to this grid's
+        levels (``R`` itself where nothing splits off: the small components
+        then ride along with the grid's next level, at no cost of their own)."""
+        ncomp = conn.ncomp
+        if ncomp == 0:
+            return R
+        lab = conn.comp.reshape(net.shape)
+        count, lo, hi = component_boxes(lab, ncomp)
+        big = np.flatnonzero(count > self.small)
+        own = [c for c in big if _volume(_box(net, lo[c], hi[c])) <= MG_WINDOW_SHARE * net.size]
+        if len(own) < big.size and not own:
+            return R
         left = R.copy()
-        few = R & (count <= self.small)[np.maximum(lab, 0)]
-        if few.any():
-            self.superlu += int(few.sum())
-            w = _box(net, ndimage.find_objects(few.astype(np.int8))[0])
-            win, where = window_network(net, np.zeros(net.shape), *w)
-            _superlu_rest(win, log_u[where], few[where])
-            left &= ~few
-        for c in np.flatnonzero(count > self.small):
-            w = _box(net, boxes[c])
-            if _volume(w) > MG_WINDOW_SHARE * net.size:
-                continue
-            win, where = window_network(net, np.zeros(net.shape), *w)
+        if len(own) == big.size:  # no grid-wide level follows: SuperLU takes the small ones
+            few = count <= self.small
+            if few.any():
+                cells = R & few[np.maximum(lab, 0)]
+                self.superlu += int(count[few].sum())
+                w = _box(net, lo[few].min(axis=0), hi[few].max(axis=0))
+                win, where = window_network(net, np.zeros(net.shape), *w)
+                _superlu_rest(win, log_u[where], cells[where])
+                left &= ~cells
+        for c in own:
+            win, where = window_network(net, np.zeros(net.shape), *_box(net, lo[c], hi[c]))
             Rw = lab[where] == c
             lw = log_u[where]  # a view: the window's levels write through
             vw, new = _boundary_data(win, lw, Rw)
@@ -244,11 +252,10 @@ class _Run:
         return left
 
 
-def _box(net: Network, sl: tuple) -> tuple[list[int], list[int]]:
-    """The bounds of the box ``sl`` (slices), whole along periodic axes."""
-    lo = [0 if p else s.start for s, p in zip(sl, net.periodic)]
-    hi = [n if p else s.stop for s, n, p in zip(sl, net.shape, net.periodic)]
-    return lo, hi
+def _box(net: Network, lo, hi) -> tuple[list[int], list[int]]:
+    """The box ``[lo, hi)``, whole along periodic axes."""
+    return ([0 if p else int(a) for a, p in zip(lo, net.periodic)],
+            [n if p else int(b) for b, n, p in zip(hi, net.shape, net.periodic)])
 
 
 def _volume(box) -> int:
