@@ -40,6 +40,7 @@ def test_rooms_several_levels_match_superlu():
     assert len(m.info["multigrid_iterations"]) >= 3
     assert m.log10_u[np.isfinite(m.log_u)].min() < -40
     assert m.levels == len(m.level_sizes) >= len(m.info["multigrid_iterations"])
+    assert m.info["multigrid_windows"] == 0  # the cells left reach across the grid
 
 
 def test_auto_picks_multigrid_for_open_3d_and_the_corridor_order_for_a_maze():
