@@ -4,6 +4,7 @@ sparse-graph reference (``csgraph.connected_components`` and bincounts)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -150,6 +151,20 @@ def test_component_boxes_are_the_sizes_and_bounding_boxes_of_the_labels(nd, seed
     for c, sl in enumerate(ndimage.find_objects(labels + 1)):
         assert [(s.start, s.stop) for s in sl] == list(zip(lo[c], hi[c]))
     assert len(ndimage.find_objects(labels + 1)) == ncomp
+
+
+def test_component_boxes_refuses_labels_outside_its_components():
+    labels = np.array([[0, -1], [1, 1]])
+    with pytest.raises(rg.ParameterError, match="ncomp - 1 = 0"):
+        component_boxes(labels, 1)
+    with pytest.raises(rg.ParameterError, match="ncomp - 1 = 1"):
+        component_boxes(labels - 1, 2)
+    with pytest.raises(rg.ParameterError, match="integer array"):
+        component_boxes(labels.astype(float), 2)
+    with pytest.raises(rg.ParameterError, match="ncomp"):
+        component_boxes(labels, -1)
+    sizes, lo, hi = component_boxes(labels, 3)  # component 2 has no cells
+    assert sizes.tolist() == [1, 2, 0] and lo[2].tolist() == [2, 2] and hi[2].tolist() == [0, 0]
 
 
 def test_edge_components_number_nodes_in_order():

@@ -27,7 +27,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .._validation import check_per_axis
+from .._validation import check_integer, check_per_axis
+from ..exceptions import ParameterError
 from ..grid import FREE, GOAL
 from ._graph import edge_components, graph_anchors, graph_components
 from ._kernels import component_boxes as _component_boxes
@@ -111,7 +112,14 @@ def component_boxes(labels: np.ndarray, ncomp: int) -> tuple[np.ndarray, np.ndar
     sizes : ndarray of int64, shape (ncomp,)
     lo, hi : ndarrays of int64, shape (ncomp, ndim)
         The first and one-past-last index of each component's cells along
-        every axis (a box that does not wrap, also on a periodic grid).
+        every axis (a box that does not wrap, also on a periodic grid); a
+        component with no cells has ``lo`` the shape and ``hi`` 0.
+
+    Raises
+    ------
+    ParameterError
+        If ``ncomp`` is not a non-negative integer, ``labels`` not an integer
+        array, or a label lies outside ``-1 .. ncomp - 1``.
 
     Examples
     --------
@@ -122,11 +130,16 @@ def component_boxes(labels: np.ndarray, ncomp: int) -> tuple[np.ndarray, np.ndar
     >>> sizes.tolist(), lo.tolist(), hi.tolist()
     ([2, 2, 1], [[0, 0], [1, 3], [2, 0]], [[1, 2], [3, 4], [3, 1]])
     """
+    ncomp = check_integer("ncomp", ncomp, minimum=0)
     labels = np.asarray(labels)
-    if labels.dtype != np.int64:
-        labels = labels.astype(np.int64)
-    shape = np.asarray(labels.shape if labels.ndim else (1,), dtype=np.int64)
-    return _component_boxes(np.ascontiguousarray(labels).reshape(-1), shape, int(ncomp))
+    if labels.dtype.kind not in "iu" or labels.ndim == 0:
+        raise ParameterError("labels must be an integer array of at least one axis; got "
+                             f"dtype {labels.dtype} and shape {labels.shape}")
+    if labels.size and (labels.min() < -1 or labels.max() >= ncomp):
+        raise ParameterError(f"labels must lie in -1 .. ncomp - 1 = {ncomp - 1}; got "
+                             f"{labels.min()} .. {labels.max()}")
+    flat = np.ascontiguousarray(labels, dtype=np.int64).reshape(-1)
+    return _component_boxes(flat, np.asarray(labels.shape, dtype=np.int64), ncomp)
 
 
 def anchors(

@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from ..connectivity import component_boxes
+from ..connectivity._kernels import component_boxes
 from ..exceptions import ConvergenceWarning
 from ..grid import GOAL
 from ..network import Network, window_network
@@ -224,7 +224,7 @@ class _Run:
         if ncomp == 0:
             return R
         lab = conn.comp.reshape(net.shape)
-        count, lo, hi = component_boxes(lab, ncomp)
+        count, lo, hi = component_boxes(conn.comp, np.asarray(net.shape, dtype=np.int64), ncomp)
         big = np.flatnonzero(count > self.small)
         own = [c for c in big if _volume(_box(net, lo[c], hi[c])) <= MG_WINDOW_SHARE * net.size]
         if len(own) < big.size and not own:
