@@ -208,3 +208,20 @@ def test_the_shared_warehouse_takes_the_multigrid_levels_however_far_its_cells(m
     starts = np.argwhere(np.isfinite(f.log_u) & (f.grid.labels == rg.FREE))
     pick = starts[np.random.default_rng(0).choice(len(starts), 100, replace=False)]
     assert rg.paths.valid_cells(f, pick, robust=True).all()
+
+
+@pytest.mark.parametrize("fn", ["decay_depth", "shallow_share", "corridor_order"])
+def test_a_malformed_seed_mask_is_a_parameter_error(fn):
+    f = getattr(rg.precision, fn)
+    net = build_network(rg.gallery.corridor(30))
+    for bad in (np.ones((3, 3), bool), np.ones(net.shape), "x"):
+        with pytest.raises(rg.ParameterError, match=r"seeds must be a boolean mask .* \(3, 32\)"):
+            f(net, bad)
+
+
+def test_shallow_share_wants_positive_decades():
+    net = build_network(rg.gallery.corridor(30))
+    seeds = net.unknown & (goal_conductance(net).reshape(net.shape) > 0)
+    for bad in (0, -1, float("nan")):
+        with pytest.raises(rg.ParameterError, match="decades"):
+            shallow_share(net, seeds, decades=bad)

@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._validation import check_positive
+from ..exceptions import ParameterError
 from ..network import Network
 from ..solvers._jit import JIT
 from ..solvers.nested_dissection import goal_order
@@ -114,6 +116,15 @@ def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarr
     return (net.unknown.ravel() & (leak > 1e-9 * gsum)).reshape(net.shape)
 
 
+def check_seeds(net: Network, seeds) -> np.ndarray:
+    """``seeds`` as a boolean mask of the network's shape, or ParameterError."""
+    arr = np.asarray(seeds)
+    if arr.dtype != bool or arr.shape != net.shape:
+        raise ParameterError(f"seeds must be a boolean mask of the network's shape {net.shape}; "
+                             f"got dtype {arr.dtype} and shape {arr.shape}")
+    return arr
+
+
 def _run(net, seeds, goal_g, deep, search=None):
     """The estimate, the cells reached, those above ``deep``, and the most
     steps from a seed (``search``: :func:`goal_order`'s, if known)."""
@@ -132,7 +143,9 @@ def decay_depth(net: Network, seeds: np.ndarray, *,
                 goal_g: np.ndarray | None = None) -> np.ndarray:
     """An estimate of :math:`-\\ln u` at every unknown reached from ``seeds``
     (a grid mask of the unknowns next to a goal) through unknowns; ``inf``
-    elsewhere.  ``goal_g`` as for :func:`leaking_cells`.
+    elsewhere.  ``goal_g`` as for :func:`leaking_cells`.  A ``seeds`` that is
+    not a boolean mask of the network's shape is a
+    :class:`~resistgrid.exceptions.ParameterError`.
 
     Notes
     -----
@@ -162,7 +175,7 @@ def decay_depth(net: Network, seeds: np.ndarray, *,
     >>> round(float(d[1, 30] - d[1, 29]), 3)   # pi / 2 a cell (exact: ln(2 + sqrt 3) = 1.317)
     1.571
     """
-    return _run(net, seeds, goal_g, np.inf)[0].reshape(net.shape)
+    return _run(net, check_seeds(net, seeds), goal_g, np.inf)[0].reshape(net.shape)
 
 
 def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_DECADES,
@@ -173,7 +186,8 @@ def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_D
     none is reached), and the most steps from a seed to one of them (-1
     where none; as :func:`~resistgrid.solvers.nested_dissection.goal_depth_nd`).
     ``search``: :func:`~resistgrid.solvers.nested_dissection.goal_order` of
-    ``seeds``, if already made.
+    ``seeds``, if already made.  ``seeds`` as for :func:`decay_depth`;
+    ``decades`` a finite number > 0.
 
     Examples
     --------
@@ -185,5 +199,7 @@ def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_D
     >>> round(share * 59), far          # of its 59 unknowns, 23 within 1e-16
     (23, 58)
     """
-    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0), search)
+    decades = check_positive("decades", decades)
+    _, reached, over, far = _run(net, check_seeds(net, seeds), goal_g, decades * np.log(10.0),
+                                 search)
     return (1.0 if reached == 0 else 1.0 - over / reached), int(far)
