@@ -225,3 +225,13 @@ def test_shallow_share_wants_positive_decades():
     for bad in (0, -1, float("nan")):
         with pytest.raises(rg.ParameterError, match="decades"):
             shallow_share(net, seeds, decades=bad)
+
+
+def test_goal_order_names_a_mismatched_argument():
+    from resistgrid.solvers.nested_dissection import goal_order
+
+    unk = np.ones((2, 5), bool)
+    with pytest.raises(rg.ParameterError, match=r"seeds must have the shape of unk, \(2, 5\)"):
+        goal_order(unk, np.ones((3, 3), bool))
+    with pytest.raises(rg.ParameterError, match="periodic"):
+        goal_order(unk, unk, (True,))

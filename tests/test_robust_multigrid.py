@@ -261,3 +261,20 @@ def test_property_split_levels_match_superlu(seed, ndim, room, bc, wrap, rest, s
     np.testing.assert_array_equal(np.isfinite(log_u), fin)
     assert np.abs(log_u[fin] - s.log_u[fin]).max() <= LOG_TOL
     assert info["superlu"] == (sizes[-1] if info["superlu"] else 0)
+
+
+def test_multigrid_levels_name_a_bad_argument():
+    net = build_network(rg.gallery.corridor(30))
+    conn = goal_connected(net) & net.unknown
+    with pytest.raises(rg.ParameterError, match=r"conn must be a boolean mask .* \(3, 32\)"):
+        multigrid_levels(net, np.ones((3, 3), bool))
+    for kw, name in (({"threshold": -1.0}, "threshold"), ({"threshold": 0.5}, "threshold"),
+                     ({"max_levels": -2}, "max_levels"), ({"superlu_rest": 2.5}, "superlu_rest"),
+                     ({"workers": 0}, "workers")):
+        with pytest.raises(rg.ParameterError, match=name):
+            multigrid_levels(net, conn, **kw)
+    # no multigrid level at all: SuperLU solves every cell
+    log_u, sizes, info = multigrid_levels(net, conn, max_levels=0)
+    assert info["iterations"] == [] and sizes == [info["superlu"]] == [int(conn.sum())]
+    assert round(float(log_u[1, 30] / np.log(10)), 1) == round(float(
+        rg.solve_robust(rg.gallery.corridor(30)).log10_u[1, 30]), 1)

@@ -24,8 +24,9 @@ import warnings
 
 import numpy as np
 
+from .._validation import check_integer, check_positive, check_workers
 from ..connectivity._kernels import component_boxes
-from ..exceptions import ConvergenceWarning
+from ..exceptions import ConvergenceWarning, ParameterError
 from ..grid import GOAL
 from ..network import Network, window_network
 from ..network._network import SolverCache
@@ -100,11 +101,14 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     conn : bool ndarray of the grid's shape
         The goal-connected unknowns (``-inf`` everywhere else that is not a goal).
     threshold : float, keyword-only
-        A level's acceptance threshold, relative to its boundary data.
+        A level's acceptance threshold, relative to its boundary data, in
+        ``(0, 1e-3]`` (a level raises it to a thousand times its final
+        relative residual where that is larger).
     workers : int, keyword-only
-        Threads of the multigrid solves.
+        Threads of the multigrid solves (a positive integer).
     max_levels : int, keyword-only
-        Multigrid levels after which the cells left are solved with SuperLU.
+        Multigrid levels after which the cells left are solved with SuperLU
+        (0: SuperLU solves them all).
     superlu_rest : int, optional, keyword-only
         SuperLU solves the cells left once they are at most this many
         (default :data:`MG_SUPERLU_REST` for the grid's dimension; 0: only
@@ -121,6 +125,12 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
         ``iterations`` (per multigrid level), ``superlu`` (the unknowns
         SuperLU finished, 0 if none) and ``windows`` (the components solved
         on their own boxes).
+
+    Raises
+    ------
+    ParameterError
+        If ``conn`` is not a boolean mask of the network's shape, or an option
+        lies outside its range.
 
     Notes
     -----
@@ -144,6 +154,17 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     >>> bool(log_u[net.unknown].min() / np.log(10) < -40)      # far below one level's reach
     True
     """
+    conn = np.asarray(conn)
+    if conn.dtype != bool or conn.shape != net.shape:
+        raise ParameterError(f"conn must be a boolean mask of the network's shape {net.shape}; "
+                             f"got dtype {conn.dtype} and shape {conn.shape}")
+    threshold = check_positive("threshold", threshold)
+    if threshold > 1e-3:
+        raise ParameterError(f"threshold must be a number in (0, 1e-3]; got {threshold!r}")
+    workers = check_workers(workers)
+    max_levels = check_integer("max_levels", max_levels, minimum=0)
+    if superlu_rest is not None:
+        superlu_rest = check_integer("superlu_rest", superlu_rest, minimum=0)
     goal = net.fixed & (net.labels == GOAL)
     log_u = np.full(net.shape, -np.inf)
     log_u[goal] = 0.0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ...exceptions import ParameterError
 from .._jit import JIT
 
 __all__ = ["goal_depth", "goal_depth_nd", "goal_order"]
@@ -106,6 +107,12 @@ def goal_order(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> tuple[np.nd
     ([1, 0, 2, 3], [1, 0, 1, 2])
     """
     unk = np.ascontiguousarray(unk, dtype=bool)
+    seeds = np.asarray(seeds)
+    if seeds.shape != unk.shape:
+        raise ParameterError(f"seeds must have the shape of unk, {unk.shape}; got {seeds.shape}")
     per = np.zeros(unk.ndim, bool) if periodic is None else np.asarray(periodic, bool)
+    if per.shape != (unk.ndim,):
+        raise ParameterError(f"periodic must give one flag per axis of unk ({unk.ndim}); "
+                             f"got {periodic!r}")
     return _order_nd(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
                      np.asarray(unk.shape, np.int64), per)
