@@ -2,6 +2,7 @@
 bit for bit; the window's circuit against the whole grid's solution; the
 re-solve against an independent direct solve, and the residual it claims."""
 
+import re
 import warnings
 
 import numpy as np
@@ -344,3 +345,18 @@ def test_resolve_in_four_dimensions_and_with_a_sealed_pocket():
     ref = rg.solve(g.with_obstacles(ring), bc="neumann", method="direct")
     assert up.floating[4, 6] and up.phi[4, 6] == up.high
     np.testing.assert_allclose(up.phi, ref.phi, rtol=0, atol=1e-8)
+
+
+def test_window_network_names_a_bad_box_or_potential():
+    net = rg.build_network(rg.gallery.corridor(30))
+    phi = np.zeros(net.shape)
+    for lo, hi, match in (((0, 0), (5, 50), "0 <= lo < hi <= 3 along axis 0"),
+                          ((1, 5), (3, 5), "0 <= lo < hi <= 32 along axis 1"),
+                          ((-1, 0), (2, 5), "got lo=-1"),
+                          ((0,), (2,), "lo must be 2 integers"),
+                          ((0, 0), (2, 5.5), "hi must be 2 integers"),
+                          ("ab", (2, 5), "lo must be 2 integers")):
+        with pytest.raises(rg.ParameterError, match=re.escape(match)):
+            window_network(net, phi, lo, hi)
+    with pytest.raises(rg.ParameterError, match=r"phi must have the network's shape \(3, 32\)"):
+        window_network(net, np.zeros((2, 2)), (0, 0), (2, 5))

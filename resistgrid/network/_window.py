@@ -20,7 +20,8 @@ def window_network(net: Network, phi: np.ndarray, lo, hi) -> tuple[Network, tupl
     phi : ndarray of the network's shape
         The potential that the layer of cells around the box is held at.
     lo, hi : sequences of int
-        The box, per axis; a periodic axis must be covered whole.
+        The box ``[lo, hi)``, per axis, with ``0 <= lo < hi <= n``; a
+        periodic axis must be covered whole.
 
     Returns
     -------
@@ -31,6 +32,12 @@ def window_network(net: Network, phi: np.ndarray, lo, hi) -> tuple[Network, tupl
     where : tuple of slices
         Where the window's cells sit in the network's cells.
 
+    Raises
+    ------
+    ParameterError
+        If the box is not one integer pair per axis inside the grid (or
+        does not cover a periodic axis whole), or ``phi`` has another shape.
+
     Notes
     -----
     At the box's unknowns the window's Kirchhoff equations are the
@@ -38,6 +45,14 @@ def window_network(net: Network, phi: np.ndarray, lo, hi) -> tuple[Network, tupl
     corrects ``phi`` inside the box, the rest of the grid held still.
     """
     nd = net.ndim
+    lo, hi = _bounds("lo", lo, nd), _bounds("hi", hi, nd)
+    for a, (a0, a1, n) in enumerate(zip(lo, hi, net.shape)):
+        if not 0 <= a0 < a1 <= n:
+            raise ParameterError(f"the window must satisfy 0 <= lo < hi <= {n} along axis {a}; "
+                                 f"got lo={a0}, hi={a1}")
+    phi = np.asarray(phi, dtype=np.float64)
+    if phi.shape != net.shape:
+        raise ParameterError(f"phi must have the network's shape {net.shape}; got {phi.shape}")
     where, inner = [], []
     for a in range(nd):
         n = net.shape[a]
@@ -73,3 +88,14 @@ def window_network(net: Network, phi: np.ndarray, lo, hi) -> tuple[Network, tupl
                      fixed=fixed, v_fixed=v_fixed, v_wall=net.v_wall, labels=net.labels[where],
                      bc=net.bc, wall=net.wall, high=net.high, low=net.low, nominal=False)
     return window, where
+
+
+def _bounds(name: str, value, nd: int) -> tuple[int, ...]:
+    """``value`` as ``nd`` integers, or ParameterError."""
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.size != nd or not np.isfinite(arr).all() or (arr != np.round(arr)).any():
+        raise ParameterError(f"{name} must be {nd} integers, one per axis; got {value!r}")
+    return tuple(int(v) for v in arr)
