@@ -212,3 +212,30 @@ def test_component_extrema_match_numpy(seed, ncomp, n):
     np.testing.assert_array_equal(cmin, ref_min)
     np.testing.assert_array_equal(cmax, ref_max)
     np.testing.assert_array_equal(sizes, np.bincount(comp[mask], minlength=ncomp))
+
+
+def test_connectivity_functions_name_a_malformed_argument():
+    mask = np.ones((4, 4), bool)
+    with pytest.raises(rg.ParameterError, match=r"pair shapes \[\(3, 4\), \(4, 3\)\]"):
+        components(mask, (np.ones((2, 2)), np.ones((2, 2))))
+    with pytest.raises(rg.ParameterError, match="conductances must be 2 arrays"):
+        components(mask, (np.ones((3, 4)),))
+    with pytest.raises(rg.ParameterError, match=r"pair shapes \[\(4, 4\), \(4, 3\)\]"):
+        components(mask, (np.ones((3, 4)), np.ones((4, 3))), periodic=(True, False))
+    with pytest.raises(rg.ParameterError, match="v_fixed must have the shape of fixed"):
+        anchors(mask, np.ones((2, 2)), (np.ones((3, 4)), np.ones((4, 3))))
+    with pytest.raises(rg.ParameterError, match="conductances"):
+        anchors(mask, np.ones((4, 4)), None)
+    with pytest.raises(rg.ParameterError, match=r"j must hold nodes 0 .. n - 1 = 2"):
+        edge_components(3, np.array([0, 1]), np.array([1, 5]))
+    with pytest.raises(rg.ParameterError, match="one node each per edge"):
+        edge_components(3, np.array([0, 1]), np.array([1]))
+
+
+def test_goal_depth_names_mismatched_masks():
+    from resistgrid.solvers.nested_dissection import goal_depth
+
+    with pytest.raises(rg.ParameterError, match=r"one 2-D shape; got \(4, 4\) and \(2, 2\)"):
+        goal_depth(np.ones((4, 4), bool), np.ones((2, 2), bool))
+    with pytest.raises(rg.ParameterError, match="2-D"):
+        goal_depth(np.ones((2, 2, 2), bool), np.ones((2, 2, 2), bool))

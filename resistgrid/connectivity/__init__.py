@@ -37,6 +37,23 @@ from ._kernels import grid3, grid_anchors, grid_components
 __all__ = ["anchors", "component_boxes", "components", "edge_components", "goal_connected"]
 
 
+def _check_pairs(conductances, shape: tuple[int, ...], periodic: tuple[bool, ...]) -> tuple:
+    """``conductances`` as one float array per axis of the pair layout of a
+    grid of ``shape`` (``n - 1`` pairs along a bounded axis, ``n`` along a
+    periodic one), or ParameterError."""
+    want = [shape[:a] + (n if p else n - 1,) + shape[a + 1:]
+            for a, (n, p) in enumerate(zip(shape, periodic))]
+    try:
+        gs = tuple(np.asarray(g, dtype=np.float64) for g in conductances)
+    except (TypeError, ValueError):
+        gs = None
+    if gs is None or len(gs) != len(shape) or any(g.shape != w for g, w in zip(gs, want)):
+        got = "" if gs is None else f"; got shapes {[g.shape for g in gs]}"
+        raise ParameterError(f"conductances must be {len(shape)} arrays of the pair shapes "
+                             f"{want} for a grid of shape {shape} with periodic={periodic}{got}")
+    return gs
+
+
 def _view(shape: tuple[int, ...], periodic: tuple[bool, ...], conductances):
     """``_kernels.grid3`` of the pairs, every pair conducting where
     ``conductances`` is None."""
@@ -88,6 +105,8 @@ def components(
     """
     mask = np.asarray(mask, dtype=bool)
     per = check_per_axis("periodic", periodic, mask.ndim, kind=bool)
+    if conductances is not None:
+        conductances = _check_pairs(conductances, mask.shape, per)
     if mask.ndim > 3:
         ncomp, comp = graph_components(mask, conductances, per)
     else:
@@ -180,6 +199,11 @@ def anchors(
     """
     fixed = np.asarray(fixed, dtype=bool)
     per = check_per_axis("periodic", periodic, fixed.ndim, kind=bool)
+    v_fixed = np.asarray(v_fixed, dtype=np.float64)
+    if v_fixed.shape != fixed.shape:
+        raise ParameterError(f"v_fixed must have the shape of fixed, {fixed.shape}; got "
+                             f"{v_fixed.shape}")
+    conductances = _check_pairs(conductances, fixed.shape, per)
     if fixed.ndim > 3:
         return graph_anchors(fixed, v_fixed, conductances, per)
     shape3, per3, gs = grid3(fixed.shape, per, conductances)

@@ -10,6 +10,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .._validation import check_integer
+from ..exceptions import ParameterError
 from ._pairs import pair_indices
 
 __all__ = ["edge_components", "graph_anchors", "graph_components", "masked_labels"]
@@ -19,10 +21,18 @@ def edge_components(n: int, i: np.ndarray, j: np.ndarray) -> tuple[int, np.ndarr
     """Components of the graph of nodes ``0 .. n-1`` with edges ``(i[k], j[k])``.
 
     Returns ``(ncomp, labels)``, every node labelled (a node without edges
-    is a component of its own).
+    is a component of its own).  ParameterError where an edge names a node
+    outside ``0 .. n - 1`` or ``i`` and ``j`` differ in length.
     """
+    n = check_integer("n", n, minimum=0)
     i = np.asarray(i, dtype=np.int64).ravel()
     j = np.asarray(j, dtype=np.int64).ravel()
+    if i.size != j.size:
+        raise ParameterError(f"i and j must hold one node each per edge; got {i.size} and {j.size}")
+    for name, ends in (("i", i), ("j", j)):
+        if ends.size and (ends.min() < 0 or ends.max() >= n):
+            raise ParameterError(f"{name} must hold nodes 0 .. n - 1 = {n - 1}; got "
+                                 f"{ends.min()} .. {ends.max()}")
     adj = sp.coo_matrix((np.ones(i.size, dtype=np.int8), (i, j)), shape=(n, n))
     ncomp, labels = connected_components(adj, directed=False)
     return int(ncomp), labels

@@ -11,11 +11,28 @@ from .._jit import JIT
 __all__ = ["goal_depth", "goal_depth_nd", "goal_order"]
 
 
-@njit(**JIT)
-def goal_depth(unk, seeds):
+def goal_depth(unk: np.ndarray, seeds: np.ndarray) -> int:
     """Largest number of steps from a ``seeds`` cell to an unknown reached
-    from it through unknowns (4-neighbour breadth-first search); -1 if no
-    seed is an unknown."""
+    from it through unknowns of a 2-D grid (4-neighbour breadth-first
+    search); -1 if no seed is an unknown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> goal_depth(np.ones((2, 3), bool), np.array([[True, False, False], [False] * 3]))
+    3
+    """
+    unk = np.ascontiguousarray(unk, dtype=bool)
+    seeds = np.ascontiguousarray(seeds, dtype=bool)
+    if unk.ndim != 2 or seeds.shape != unk.shape:
+        raise ParameterError(f"unk and seeds must be masks of one 2-D shape; got {unk.shape} "
+                             f"and {seeds.shape}")
+    return int(_goal_depth(unk, seeds))
+
+
+@njit(**JIT)
+def _goal_depth(unk, seeds):
+    """:func:`goal_depth`'s search."""
     h, w = unk.shape
     dist = np.full(h * w, -1, np.int64)
     queue = np.empty(h * w, np.int64)
