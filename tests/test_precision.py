@@ -319,3 +319,20 @@ def test_coefficient_range_check():
     assert not _in_range(np.array([1.0, 1e40]))
     assert not _in_range(np.array([1.0, np.nan, 2.0]))
     assert not _in_range(np.array([np.inf, 1.0]))
+
+
+def test_level_scheme_names_a_malformed_argument():
+    import scipy.sparse as sp
+
+    A = sp.diags([2.0] * 5).tocsr()
+    ok = np.ones(5, bool)
+    with pytest.raises(rg.ParameterError, match="candidates a boolean mask of its length"):
+        level_scheme(A, np.ones(3), ok, 1e-12)
+    with pytest.raises(rg.ParameterError, match="candidates a boolean mask"):
+        level_scheme(A, np.ones(5), np.ones(5), 1e-12)
+    with pytest.raises(rg.ParameterError, match="threshold"):
+        level_scheme(A, np.ones(5), ok, -1.0)
+    with pytest.raises(rg.ParameterError, match=r"A must be a sparse 5 x 5 matrix"):
+        level_scheme(np.eye(5), np.ones(5), ok, 1e-12)
+    log_u, sizes = level_scheme(A, np.full(5, 0.5), ok, 1e-12)   # every cell above: one level
+    assert sizes == [5] and np.allclose(log_u, np.log(0.5))

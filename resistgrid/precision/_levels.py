@@ -8,9 +8,10 @@ neighbours rescaled to order one (see :func:`resistgrid.solve_robust`).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from .._validation import check_number
-from ..exceptions import GridError
+from ..exceptions import GridError, ParameterError
 from ..solvers._direct import factorize
 from ._extended import extended_lu_solve
 
@@ -43,6 +44,7 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
         Unknowns that are connected to the data (the goal); others get
         ``-inf``.
     threshold : float
+        In ``[1e-290, 1e-3]``.
     ndim : int, keyword-only
         Grid dimension (for the memory estimate of the factorisations).
     extended : bool, keyword-only
@@ -56,10 +58,25 @@ def level_scheme(A, x, candidates, threshold: float, *, ndim: int = 2, extended:
     sizes : list of int
         Unknowns of each level, the first one included.
 
+    Raises
+    ------
+    ParameterError
+        If the arrays do not fit together or ``threshold`` lies outside its range.
+
     Notes
     -----
     See :func:`solve_robust`.
     """
+    x = np.asarray(x, dtype=np.float64)
+    candidates = np.asarray(candidates)
+    if x.ndim != 1 or candidates.dtype != bool or candidates.shape != x.shape:
+        raise ParameterError(f"x must be a vector and candidates a boolean mask of its length; "
+                             f"got shapes {x.shape} and {candidates.shape} (dtype "
+                             f"{candidates.dtype})")
+    if A is not None and (not sp.issparse(A) or A.shape != (x.size, x.size)):
+        raise ParameterError(f"A must be a sparse {x.size} x {x.size} matrix or None; got "
+                             f"{type(A).__name__} of shape {getattr(A, 'shape', None)}")
+    threshold = check_threshold(threshold)
     nu = x.size
     Lr = np.full(nu, -np.inf)
     acc = candidates & (x > threshold)
