@@ -435,6 +435,15 @@ def test_path_plot_writes_a_png(tmp_path):
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+
+def test_plot_labels_names_labels_that_are_not_a_2d_array():
+    from resistgrid.plotting import plot_labels
+
+    for bad in ("x", np.zeros(5), np.zeros((2, 2, 2))):
+        with pytest.raises(rg.ParameterError, match="labels must be a 2-D array"):
+            plot_labels(bad)
+
+
 # --- the planner ---------------------------------------------------------------------------
 def _ref(grid, **kw):
     import warnings

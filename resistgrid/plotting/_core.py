@@ -7,6 +7,7 @@ from contextvars import ContextVar
 
 import numpy as np
 
+from ..exceptions import ParameterError
 from ..grid import GOAL, OBSTACLE, SOURCE
 
 __all__ = ["new_axes", "new_figure", "offscreen", "plot_field", "plot_labels", "save_figure"]
@@ -100,8 +101,10 @@ def plot_labels(labels, ax=None, *, alpha_obstacles: float = 1.0):
     """Overlay obstacles (grey), sources (dark red) and goals (black) on ``ax``."""
     from matplotlib.colors import ListedColormap
 
-    ax = new_axes(ax)
     labels = np.asarray(labels)
+    if labels.ndim != 2:
+        raise ParameterError(f"labels must be a 2-D array of cell labels; got shape {labels.shape}")
+    ax = new_axes(ax)
     over = np.full(labels.shape, np.nan)
     over[labels == OBSTACLE] = 0
     over[labels == SOURCE] = 1
