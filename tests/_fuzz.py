@@ -898,7 +898,11 @@ def reference_npy(path, data: bytes):
 def _read_npy_both(path: Path):
     """The CLI's reader, load_map; and Grid() on np.load's array must agree with it."""
     grid = rg.load_map(str(path))
-    arr = np.load(path, allow_pickle=False)
+    with warnings.catch_warnings():
+        # numpy's own note on a header it had to parse the Python 2 way (a line break
+        # inside it, say): the oracle's, not the reader's, which keeps it in
+        warnings.simplefilter("ignore", UserWarning)
+        arr = np.load(path, allow_pickle=False)
     direct = rg.Grid(arr)
     assert np.array_equal(direct.labels, grid.labels), "load_map and Grid(np.load) differ"
     return grid

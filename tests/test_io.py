@@ -819,3 +819,27 @@ def test_ros_world_frame_on_a_real_map(maps_dir):
     w = rg.load_map(maps_dir / "ros" / "nav2_warehouse" / "warehouse.yaml")
     # 1006 x 1674 at 0.03 m from (-15.1, -25): the top-right corner is at (15.08, 25.22)
     np.testing.assert_allclose(cell_to_world(w, (-0.5, 1005.5)), [15.08, 25.22], atol=1e-9)
+
+
+def test_npy_header_numpy_parses_the_python_2_way_reads_without_a_warning(tmp_path):
+    """A line break inside the header's padding (found by the .npy fuzzer) makes
+    numpy parse the header the Python 2 way, with a UserWarning; load_map keeps
+    that note to itself and reads the same array."""
+    import warnings
+
+    head = b"{'descr': '|b1', 'fortran_order': False, 'shape': (6, 7), }".ljust(117) + b"\n"
+    data = (np.arange(42) % 3 == 0).astype(np.uint8).tobytes()
+    full = b"\x93NUMPY\x01\x00v\x00" + head + data
+    k = len(full) // 2
+    path = tmp_path / "py2.npy"
+    path.write_bytes(full[:k] + b"\n" + full[k:])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        np.load(path, allow_pickle=False)
+    assert any("Python 2" in str(w.message) for w in caught)  # numpy's own note
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        grid = rg.load_map(str(path))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        np.testing.assert_array_equal(grid.labels, np.load(path, allow_pickle=False))
