@@ -17,6 +17,7 @@ __all__ = [
     "check_finite_positive",
     "check_integer",
     "check_integer_choice",
+    "check_mask",
     "check_memory",
     "check_nonnegative",
     "check_number",
@@ -152,6 +153,15 @@ def check_number(name: str, value, *, low: float = -np.inf, high: float = np.inf
     if x is None or not low <= x <= high:
         raise ParameterError(f"{name} must be {what or _interval(low, high)}; got {value!r}")
     return x
+
+
+def check_mask(name: str, value, shape: tuple[int, ...], of: str = "the network's") -> np.ndarray:
+    """A boolean array of ``shape`` (``of`` names whose shape it is)."""
+    arr = np.asarray(value)
+    if arr.dtype != bool or arr.shape != tuple(shape):
+        raise ParameterError(f"{name} must be a boolean mask of {of} shape {tuple(shape)}; "
+                             f"got dtype {arr.dtype} and shape {arr.shape}")
+    return arr
 
 
 def check_per_axis(name: str, value, ndim: int, *, kind=float) -> tuple:

@@ -189,7 +189,7 @@ def pockets(periodic=(False, False)):
 
 
 @pytest.mark.parametrize("periodic", [(False, False), (False, True)])
-def test_components_of_the_cells_left_solve_on_their_own_boxes(periodic):
+def test_components_of_the_cells_left_solve_on_their_own_boxes(periodic, monkeypatch):
     """After level 1 each room is a component of its own: each is solved on
     its own box (a window of the grid), and ln u agrees with SuperLU's."""
     g = pockets(periodic)
@@ -204,13 +204,8 @@ def test_components_of_the_cells_left_solve_on_their_own_boxes(periodic):
     assert info["windows"] == rooms and len(info["iterations"]) == 1 + rooms
     assert log_u[fin].min() / np.log(10) < -20
     # the same without windows (every box too large a share of the grid)
-    import resistgrid.precision._multigrid as mgmod
-    share = mgmod.MG_WINDOW_SHARE
-    try:
-        mgmod.MG_WINDOW_SHARE = 0.0
-        whole, _, info0 = multigrid_levels(net, conn, superlu_rest=40)
-    finally:
-        mgmod.MG_WINDOW_SHARE = share
+    monkeypatch.setattr("resistgrid.precision._multigrid.MG_WINDOW_SHARE", 0.0)
+    whole, _, info0 = multigrid_levels(net, conn, superlu_rest=40)
     assert info0["windows"] == 0 and len(info0["iterations"]) == 2
     assert np.abs(whole[fin] - log_u[fin]).max() <= LOG_TOL
 
@@ -260,7 +255,9 @@ def test_property_split_levels_match_superlu(seed, ndim, room, bc, wrap, rest, s
     fin = np.isfinite(s.log_u)
     np.testing.assert_array_equal(np.isfinite(log_u), fin)
     assert np.abs(log_u[fin] - s.log_u[fin]).max() <= LOG_TOL
-    assert info["superlu"] == (sizes[-1] if info["superlu"] else 0)
+    # level 1 takes every connected cell; SuperLU's share, if any, comes last
+    assert not conn.any() or sizes[0] == int(conn.sum())
+    assert info["superlu"] == 0 or sizes[-1] == info["superlu"]
 
 
 def test_multigrid_levels_name_a_bad_argument():

@@ -33,6 +33,7 @@ from ..grid import FREE, GOAL
 from ._graph import edge_components, graph_anchors, graph_components
 from ._kernels import component_boxes as _component_boxes
 from ._kernels import grid3, grid_anchors, grid_components
+from ._pairs import pair_shapes
 
 __all__ = ["anchors", "component_boxes", "components", "edge_components", "goal_connected"]
 
@@ -41,8 +42,7 @@ def _check_pairs(conductances, shape: tuple[int, ...], periodic: tuple[bool, ...
     """``conductances`` as one float array per axis of the pair layout of a
     grid of ``shape`` (``n - 1`` pairs along a bounded axis, ``n`` along a
     periodic one), or ParameterError."""
-    want = [shape[:a] + (n if p else n - 1,) + shape[a + 1:]
-            for a, (n, p) in enumerate(zip(shape, periodic))]
+    want = pair_shapes(shape, periodic)
     try:
         gs = tuple(np.asarray(g, dtype=np.float64) for g in conductances)
     except (TypeError, ValueError):
@@ -58,8 +58,7 @@ def _view(shape: tuple[int, ...], periodic: tuple[bool, ...], conductances):
     """``_kernels.grid3`` of the pairs, every pair conducting where
     ``conductances`` is None."""
     if conductances is None:
-        conductances = tuple(np.ones(shape[:a] + (n if p else n - 1,) + shape[a + 1:])
-                             for a, (n, p) in enumerate(zip(shape, periodic)))
+        conductances = tuple(np.ones(s) for s in pair_shapes(shape, periodic))
     return grid3(shape, periodic, conductances)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["axis_slice", "pair_indices", "pair_views"]
+__all__ = ["axis_slice", "pair_indices", "pair_shapes", "pair_views"]
 
 
 def axis_slice(ndim: int, axis: int, sl: slice) -> tuple:
@@ -26,6 +26,18 @@ def axis_slice(ndim: int, axis: int, sl: slice) -> tuple:
     out = [slice(None)] * ndim
     out[axis] = sl
     return tuple(out)
+
+
+def pair_shapes(shape: tuple[int, ...], periodic) -> list[tuple[int, ...]]:
+    """The shape of the per-axis pair arrays of a grid of ``shape``.
+
+    Examples
+    --------
+    >>> pair_shapes((3, 4), (False, True))
+    [(2, 4), (3, 4)]
+    """
+    return [tuple(shape[:a]) + (n if p else n - 1,) + tuple(shape[a + 1:])
+            for a, (n, p) in enumerate(zip(shape, periodic))]
 
 
 def pair_indices(

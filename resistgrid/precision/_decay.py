@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._validation import check_positive
-from ..exceptions import ParameterError
+from .._validation import check_mask, check_positive
 from ..network import Network
 from ..solvers._jit import JIT
 from ..solvers.nested_dissection import goal_order
@@ -116,15 +115,6 @@ def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarr
     return (net.unknown.ravel() & (leak > 1e-9 * gsum)).reshape(net.shape)
 
 
-def check_seeds(net: Network, seeds) -> np.ndarray:
-    """``seeds`` as a boolean mask of the network's shape, or ParameterError."""
-    arr = np.asarray(seeds)
-    if arr.dtype != bool or arr.shape != net.shape:
-        raise ParameterError(f"seeds must be a boolean mask of the network's shape {net.shape}; "
-                             f"got dtype {arr.dtype} and shape {arr.shape}")
-    return arr
-
-
 def _run(net, seeds, goal_g, deep, search=None):
     """The estimate, the cells reached, those above ``deep``, and the most
     steps from a seed (``search``: :func:`goal_order`'s, if known)."""
@@ -175,7 +165,7 @@ def decay_depth(net: Network, seeds: np.ndarray, *,
     >>> round(float(d[1, 30] - d[1, 29]), 3)   # pi / 2 a cell (exact: ln(2 + sqrt 3) = 1.317)
     1.571
     """
-    return _run(net, check_seeds(net, seeds), goal_g, np.inf)[0].reshape(net.shape)
+    return _run(net, check_mask("seeds", seeds, net.shape), goal_g, np.inf)[0].reshape(net.shape)
 
 
 def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_DECADES,
@@ -200,6 +190,6 @@ def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_D
     (23, 58)
     """
     decades = check_positive("decades", decades)
-    _, reached, over, far = _run(net, check_seeds(net, seeds), goal_g, decades * np.log(10.0),
-                                 search)
+    seeds = check_mask("seeds", seeds, net.shape)
+    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0), search)
     return (1.0 if reached == 0 else 1.0 - over / reached), int(far)

@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from .._validation import check_integer, check_positive, check_workers
+from .._validation import check_integer, check_mask, check_positive, check_workers
 from ..connectivity._kernels import component_boxes
 from ..exceptions import ConvergenceWarning, ParameterError
 from ..grid import GOAL
@@ -154,10 +154,7 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     >>> bool(log_u[net.unknown].min() / np.log(10) < -40)      # far below one level's reach
     True
     """
-    conn = np.asarray(conn)
-    if conn.dtype != bool or conn.shape != net.shape:
-        raise ParameterError(f"conn must be a boolean mask of the network's shape {net.shape}; "
-                             f"got dtype {conn.dtype} and shape {conn.shape}")
+    conn = check_mask("conn", conn, net.shape)
     threshold = check_positive("threshold", threshold)
     if threshold > 1e-3:
         raise ParameterError(f"threshold must be a number in (0, 1e-3]; got {threshold!r}")

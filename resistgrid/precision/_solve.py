@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from .._validation import check_choice, check_workers
+from .._validation import check_choice, check_mask, check_workers
 from ..connectivity import goal_connected
 from ..exceptions import ParameterError
 from ..grid import GOAL, Grid
@@ -14,7 +14,7 @@ from ..network import BCS, WALLS, Network, build_network
 from ..solvers._direct import cached_factorization
 from ..solvers._ldl import LDLFactor
 from ..solvers.nested_dissection import goal_depth, goal_depth_nd, goal_order, solve_network_nd
-from ._decay import SHALLOW_SHARE, check_seeds, shallow_share
+from ._decay import SHALLOW_SHARE, shallow_share
 from ._extended import coefficients_in_range, extended_lu_solve
 from ._field import RobustField, goal_conductance
 from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
@@ -82,7 +82,7 @@ def corridor_order(net: Network, seeds: np.ndarray, *,
     >>> corridor_order(net, net.unknown & (goal_conductance(net).reshape(net.shape) > 0))
     array([3, 2, 1, 0])
     """
-    seeds = check_seeds(net, seeds)
+    seeds = check_mask("seeds", seeds, net.shape)
     queue, _ = goal_order(net.unknown, seeds, net.periodic) if search is None else search
     rows = net.index_map[queue]
     reached = np.zeros(net.n_unknowns, dtype=bool)
