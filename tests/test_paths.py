@@ -301,6 +301,24 @@ def test_flat_dirichlet_field_falls_back_to_the_robust_potential():
     assert not valid_cells(f)[-1] and valid_cells(f, robust=True).all()
 
 
+def test_the_auto_policy_scans_a_fields_faces_once(monkeypatch):
+    """robust="auto" decides from every face of the field; the decision is kept
+    with the field's faces, not made again for each streamline."""
+    from resistgrid.paths import _robust
+
+    f = rg.solve(rg.gallery.corridor(80), method="direct")
+    calls = []
+    real = _robust.descent_faces
+    monkeypatch.setattr(_robust, "descent_faces", lambda fld: calls.append(fld) or real(fld))
+    paths = [rg.streamline(f, (1, c)) for c in (80, 70, 60)]
+    assert [p.representation for p in paths] == ["log_u"] * 3
+    assert [p.status for p in paths] == ["reached"] * 3
+    assert calls == [f]
+    fine = rg.solve(rg.gallery.corridor(10), method="direct")
+    assert rg.streamline(fine, (1, 10)).representation == "phi"
+    assert rg.streamline(fine, (1, 9)).representation == "phi" and calls == [f, fine]
+
+
 def test_phi_and_log_u_give_the_same_streamline_where_phi_is_precise():
     grid = rg.gallery.u_trap(24)
     f = rg.solve(grid, method="direct")

@@ -24,9 +24,12 @@ def needs_robust(fld) -> bool:
         return False
     if blend and (fld.k == 0 or fld.dirichlet.bc != "dirichlet"):
         return False
-    fc = descent_faces(fld)
-    ok = ((fc.vplus > 0) | (fc.vminus < 0)).any(axis=0)
-    return bool((fc.connected & ~ok).any())
+    per_field = field_cache(fld)  # a scan of every face: once per field, with its faces
+    if "needs_robust" not in per_field:
+        fc = descent_faces(fld)
+        ok = ((fc.vplus > 0) | (fc.vminus < 0)).any(axis=0)
+        per_field["needs_robust"] = bool((fc.connected & ~ok).any())
+    return per_field["needs_robust"]
 
 
 def _robust_blend(fld):
