@@ -137,14 +137,15 @@ def streamline(
             if lead.any():  # the straight start from the source's centre
                 run = (run[0], np.vstack([centre, run[1]]), run[2],
                        run[3] + float(np.linalg.norm(lead)),
-                       run[4] + float(np.linalg.norm(lead * fc.spacing)))
+                       run[4] + float(np.linalg.norm(lead * fc.spacing)), run[5])
             key = (run[0] != REACHED, run[3])
             if best is None or key < best[0]:
                 best = (key, run)
-        status, pts, cells, length, wlength = best[1]
+        status, pts, cells, length, wlength, coords = best[1]
     else:
-        status, pts, cells, length, wlength = run_walk(fc, x0, mc, int(substeps))
-    return finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline")
+        status, pts, cells, length, wlength, coords = run_walk(fc, x0, mc, int(substeps))
+    return finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline",
+                  coords)
 
 
 def _source_exits(fld, fc: Faces, cell, grid) -> list[np.ndarray]:

@@ -103,10 +103,12 @@ def _only_rounding(fld, fc: Faces, flat: int) -> bool:
 
 
 def finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlength,
-           method) -> Path:
+           method, coords=None) -> Path:
     """The Path of a walk that ended with kernel ``status``: reached, or
-    stalled with a message that says where and why."""
-    cells = unravel(np.asarray(cells_flat, dtype=np.int64), fc.strides, fc.shape)
+    stalled with a message that says where and why (``coords``: the cells'
+    coordinates, if the walk gave them)."""
+    cells = (unravel(np.asarray(cells_flat, dtype=np.int64), fc.strides, fc.shape)
+             if coords is None else coords)
     if status == REACHED:
         st, goal, msg = "reached", tuple(cells[-1].tolist()), ""
     else:

@@ -193,8 +193,9 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
 def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, max_cells,
           substeps, record):
     """:func:`walk` from the point ``x0`` to its end, its buffers grown as
-    needed: (status, points, flat cells, length, world length); without
-    ``record``, no points and the first and last cell only."""
+    needed: (status, points, flat cells, length, world length, the cells'
+    coordinates); without ``record``, no points, the first and last cell
+    only and no coordinates."""
     nd = shape.shape[0]
     c = np.empty(nd, dtype=np.int64)
     s = np.empty(nd)
@@ -235,11 +236,16 @@ def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, m
             longer[: cells.shape[0]] = cells
             cells = longer
     if record:
-        return st[0], pts[: st[2]].copy(), cells[: st[3]].copy(), acc[0], acc[1]
+        n = st[3]
+        coords = np.empty((n, nd), dtype=np.int64)
+        for i in range(n):
+            for a in range(nd):
+                coords[i, a] = (cells[i] // strides[a]) % shape[a]
+        return st[0], pts[: st[2]].copy(), cells[:n].copy(), acc[0], acc[1], coords
     ends = np.empty(2, dtype=np.int64)
     ends[0] = flat
     ends[1] = st[1]
-    return st[0], pts, ends, acc[0], acc[1]
+    return st[0], pts, ends, acc[0], acc[1], np.empty((0, nd), dtype=np.int64)
 
 
 @njit(cache=True, nogil=True)
@@ -292,9 +298,10 @@ def unravel(flat, strides, shape):
 def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int):
     """Run the walk kernel from point ``x0`` (:func:`trace`), recording it.
 
-    Returns (status, points, flat cells, length, world length).
+    Returns (status, points, flat cells, length, world length, the cells'
+    coordinates).
     """
-    status, pts, cells, length, wlength = trace(
+    status, pts, cells, length, wlength, coords = trace(
         x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
         fc.blocked, max_cells, substeps, True)
-    return int(status), pts, cells, float(length), float(wlength)
+    return int(status), pts, cells, float(length), float(wlength), coords
