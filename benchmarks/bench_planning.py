@@ -370,7 +370,7 @@ def part_speed(args, rng):
     print("\n### Streamlines from 200 sampled goal-connected starts (robust field)\n")
     print("First call: the face data built once per field. Per cell: the 200 calls' time "
           "over the cells they cross (best of three, interleaved), with Python's work per "
-          "call (some 20 us, which weighs on the short paths of the 3-D world), and the "
+          "call (some 15 us, which weighs on the short paths of the 3-D world), and the "
           "walk alone. Ratio: per "
           "cell against the faster 2-D world of this run (a 3-D cell has six faces, a "
           "2-D cell four).\n")
