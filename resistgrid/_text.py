@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["brief_repr", "first_line", "show", "show_name"]
+__all__ = ["brief_repr", "first_line", "show", "show_name", "show_path"]
 
 
 def show(text: str, limit: int = 40) -> str:
@@ -34,6 +34,19 @@ def show_name(text: str) -> str:
     if len(text) <= 40 and text.isascii() and text.isprintable():
         return text
     return show(text)
+
+
+def show_path(path) -> str:
+    """A file's path for a message: as it is up to 200 characters, else as
+    :func:`show` renders its first 120 (a name too long for the file system).
+
+    Examples
+    --------
+    >>> show_path("maps/a.yaml"), len(show_path("x" * 500))
+    ('maps/a.yaml', 125)
+    """
+    text = str(path)
+    return text if len(text) <= 200 else show(text, 120)
 
 
 def first_line(text: str, limit: int = 120) -> str:

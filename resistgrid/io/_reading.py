@@ -11,7 +11,7 @@ import math
 import re
 from pathlib import Path
 
-from .._text import show
+from .._text import show, show_path
 from .._validation import check_memory
 from ..exceptions import MapFormatError, ParameterError
 
@@ -47,8 +47,7 @@ def existing_file(path, what: str = "map") -> Path:
     try:
         exists, regular = p.exists(), p.is_file()
     except OSError as exc:  # a name too long for the file system, say
-        name = str(p) if len(str(p)) <= 200 else show(str(p), 120)
-        raise MapFormatError(f"{name}: cannot be looked up as a {what} file "
+        raise MapFormatError(f"{show_path(p)}: cannot be looked up as a {what} file "
                              f"({exc.strerror or type(exc).__name__})") from None
     if not exists:
         raise MapFormatError(f"{p}: no such {what} file")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._text import show
+from .._text import show, show_path
 from .._validation import check_choice
 from ..exceptions import GridError, ParameterError
 from ..grid import FREE, OBSTACLE
@@ -255,8 +255,7 @@ def ros_params(path: Path, doc: dict, lines: dict[str, int]) -> dict:
     except OSError as exc:  # a name too long for the file system, say
         found, why = False, f"cannot be looked up ({exc.strerror or type(exc).__name__})"
     if not found:
-        where = str(img) if len(str(img)) <= 200 else show(str(img), 120)
-        raise fail(path, f"image {show(image, 80)} {why} (looked for {where})",
+        raise fail(path, f"image {show(image, 80)} {why} (looked for {show_path(img)})",
                    lines.get("image"))
     params["image"] = img
     params["image_line"] = lines.get("image")
