@@ -119,7 +119,8 @@ def current_path(
     status, n = follow(flat0, iplus, iminus, fc.shape, fc.strides, fc.periodic, fc.goal,
                        fc.blocked, mc, buf)
     cells = buf[:n].copy()
-    pts = np.array(np.unravel_index(cells, grid.shape), dtype=np.float64).T
+    coords = np.stack(np.unravel_index(cells, grid.shape), axis=1).astype(np.int64)
+    pts = coords.astype(np.float64)
     steps = np.diff(pts, axis=0)
     for a in range(grid.ndim):  # wrapped steps are one cell long
         if grid.periodic[a]:
@@ -127,4 +128,4 @@ def current_path(
             steps[:, a] = (steps[:, a] + n_a / 2) % n_a - n_a / 2
     length = float(np.sqrt((steps**2).sum(axis=1)).sum())
     wlength = float(np.sqrt(((steps * fc.spacing) ** 2).sum(axis=1)).sum())
-    return finish(field, used, fc, status, cells, cell, pts, length, wlength, "current")
+    return finish(field, used, fc, status, cells, coords, cell, pts, length, wlength, "current")

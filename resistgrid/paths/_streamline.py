@@ -144,8 +144,8 @@ def streamline(
         status, pts, cells, length, wlength, coords = best[1]
     else:
         status, pts, cells, length, wlength, coords = run_walk(fc, x0, mc, int(substeps))
-    return finish(field, used, fc, status, cells, cell, pts, length, wlength, "streamline",
-                  coords)
+    return finish(field, used, fc, status, cells, coords, cell, pts, length, wlength,
+                  "streamline")
 
 
 def _source_exits(fld, fc: Faces, cell, grid) -> list[np.ndarray]:

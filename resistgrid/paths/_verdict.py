@@ -14,7 +14,6 @@ from ..grid import SOURCE
 from ._faces import NOISE, Faces
 from ._path import Path
 from ._status import FLAT, REACHED, REASONS, TRAPPED
-from ._walk import unravel
 
 __all__ = ["NO_PATH_RTOL", "finish", "no_path", "start_connected"]
 
@@ -102,13 +101,11 @@ def _only_rounding(fld, fc: Faces, flat: int) -> bool:
     return bool(faces <= tol)
 
 
-def finish(fld, used, fc, status, cells_flat, start_cell, points, length, wlength,
-           method, coords=None) -> Path:
+def finish(fld, used, fc, status, cells_flat, cells, start_cell, points, length, wlength,
+           method) -> Path:
     """The Path of a walk that ended with kernel ``status``: reached, or
-    stalled with a message that says where and why (``coords``: the cells'
-    coordinates, if the walk gave them)."""
-    cells = (unravel(np.asarray(cells_flat, dtype=np.int64), fc.strides, fc.shape)
-             if coords is None else coords)
+    stalled with a message that says where and why (``cells_flat`` and
+    ``cells``: the cells it visited, as flat indices and as coordinates)."""
     if status == REACHED:
         st, goal, msg = "reached", tuple(cells[-1].tolist()), ""
     else:

@@ -10,7 +10,7 @@ from numba import njit, prange
 from ._faces import Faces
 from ._status import BLOCKED, FLAT, MAXSTEPS, REACHED, TRAPPED
 
-__all__ = ["reach_many", "reach_rows", "reach_rows_par", "run_walk", "trace", "unravel", "walk"]
+__all__ = ["reach_many", "reach_rows", "reach_rows_par", "run_walk", "trace", "walk"]
 
 
 @njit(cache=True, nogil=True)
@@ -281,17 +281,6 @@ def reach_many(fc: Faces, x0s: np.ndarray, max_cells: int, workers: int) -> np.n
         reach_rows_par(x0s, out, *args, chunks)
     else:
         reach_rows(x0s, 0, x0s.shape[0], out, *args)
-    return out
-
-
-@njit(cache=True, nogil=True)
-def unravel(flat, strides, shape):
-    """C-order flat indices to coordinates, shape (len(flat), ndim)."""
-    nd = shape.shape[0]
-    out = np.empty((flat.shape[0], nd), dtype=np.int64)
-    for i in range(flat.shape[0]):
-        for a in range(nd):
-            out[i, a] = (flat[i] // strides[a]) % shape[a]
     return out
 
 
