@@ -265,6 +265,17 @@ def test_multigrid_levels_name_a_bad_argument():
     conn = goal_connected(net) & net.unknown
     with pytest.raises(rg.ParameterError, match=r"conn must be a boolean mask .* \(3, 32\)"):
         multigrid_levels(net, np.ones((3, 3), bool))
+    with pytest.raises(rg.ParameterError, match="conn must mark unknowns of net only; got 1 "):
+        multigrid_levels(net, conn | (net.labels == rg.GOAL))
+    # a pocket that Neumann walls cut off floats: not an unknown either
+    lab = rg.gallery.corridor(9).labels.copy()
+    lab[:, 5] = rg.OBSTACLE
+    with pytest.warns(rg.FlatFieldWarning):  # the goal's side has no high rail
+        cut = build_network(rg.Grid(lab), bc="neumann")
+    pocket = cut.floating.sum()
+    assert pocket > 0
+    with pytest.raises(rg.ParameterError, match=f"got {pocket} fixed or floating"):
+        multigrid_levels(cut, ~cut.fixed)
     for kw, name in (({"threshold": -1.0}, "threshold"), ({"threshold": 0.5}, "threshold"),
                      ({"max_levels": -2}, "max_levels"), ({"superlu_rest": 2.5}, "superlu_rest"),
                      ({"workers": 0}, "workers")):

@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 from .._validation import check_integer, check_mask, check_positive, check_workers
+from ..connectivity import components
 from ..connectivity._kernels import component_boxes
 from ..exceptions import ConvergenceWarning, ParameterError
 from ..grid import GOAL
@@ -65,9 +66,17 @@ def u_network(net: Network, fixed: np.ndarray, v_fixed: np.ndarray, *,
     """The network of the hitting probability: the same conductances, the
     nodes in ``fixed`` held at ``v_fixed``, the wall rail at 0 V, and the
     unknowns measured from 0 V (so the multigrid's iterate is ``u`` itself and
-    its rounding is relative to ``u``)."""
-    return dataclasses.replace(net, fixed=fixed, v_fixed=v_fixed, v_wall=0.0, high=0.0, low=1.0,
-                               cache=net.cache if share_cache else SolverCache())
+    its rounding is relative to ``u``).
+
+    Its unknowns are the cells not in ``fixed``, every one of them
+    goal-connected (the cells a level has left): each conducting component
+    of them reaches the goal through a cell outside it, a fixed one, so none
+    floats, and the network needs no pass over its pairs to know that."""
+    sub = dataclasses.replace(net, fixed=fixed, v_fixed=v_fixed, v_wall=0.0, high=0.0, low=1.0,
+                              cache=net.cache if share_cache else SolverCache())
+    sub.__dict__["floating"] = np.zeros(net.shape, dtype=bool)
+    sub.__dict__["unknown"] = ~fixed
+    return sub
 
 
 def conducting_dilation(net: Network, mask: np.ndarray) -> np.ndarray:
@@ -129,8 +138,8 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     Raises
     ------
     ParameterError
-        If ``conn`` is not a boolean mask of the network's shape, or an option
-        lies outside its range.
+        If ``conn`` is not a boolean mask of the network's shape or marks a
+        cell that is not an unknown, or an option lies outside its range.
 
     Notes
     -----
@@ -155,6 +164,10 @@ def multigrid_levels(net: Network, conn: np.ndarray, *, threshold: float = MG_TH
     True
     """
     conn = check_mask("conn", conn, net.shape)
+    stray = int(np.count_nonzero(conn & ~net.unknown))
+    if stray:
+        raise ParameterError(f"conn must mark unknowns of net only; got {stray} fixed or "
+                             "floating cells in it")
     threshold = check_positive("threshold", threshold)
     if threshold > 1e-3:
         raise ParameterError(f"threshold must be a number in (0, 1e-3]; got {threshold!r}")
@@ -195,17 +208,16 @@ class _Run:
         while R.any():
             if len(self.its) >= self.max_levels or (self.its and R.sum() <= self.small):
                 break
-            sub = u_network(net, ~R, v, share_cache=whole and not self.its
-                            and R.sum() == net.unknown.sum())
             if not first:
-                # the level's network labels the components of R (its non-fixed cells)
-                left = self._split(net, R, sub.connectivity, offset, start, log_u)
+                left = self._split(net, R, components(R, net.g, periodic=net.periodic),
+                                   offset, start, log_u)
                 if left is not R:
                     R = left
                     if not R.any():
                         return
-                    sub = u_network(net, ~R, v)
             first = False
+            sub = u_network(net, ~R, v, share_cache=whole and not self.its
+                            and R.sum() == net.unknown.sum())
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 y, info = solve_multigrid(sub, tol=1e-13, maxiter=80, floor=MG_FLOOR,
@@ -229,20 +241,22 @@ class _Run:
             self.superlu += int(R.sum())
             _superlu_rest(net, log_u, R)
 
-    def _split(self, net: Network, R: np.ndarray, conn, offset: float, start: np.ndarray,
+    def _split(self, net: Network, R: np.ndarray, parts, offset: float, start: np.ndarray,
                log_u: np.ndarray) -> np.ndarray:
-        """Finish the components of ``R`` (``conn``: the connectivity of a
-        network whose non-fixed cells are ``R``) that need no more of this
+        """Finish the components of ``R`` (``parts``: their number and every
+        cell's component, :func:`~resistgrid.connectivity.components` of
+        ``R``) that need no more of this
         grid: those whose box is a small part of it by levels on that box
         alone and, where that leaves no large component on the grid, the
         small ones with SuperLU.  Returns the cells left to this grid's
         levels (``R`` itself where nothing splits off: the small components
         then ride along with the grid's next level, at no cost of their own)."""
-        ncomp = conn.ncomp
+        ncomp, comp = parts
+        comp = comp.ravel()
         if ncomp == 0:
             return R
-        lab = conn.comp.reshape(net.shape)
-        count, lo, hi = component_boxes(conn.comp, np.asarray(net.shape, dtype=np.int64), ncomp)
+        lab = comp.reshape(net.shape)
+        count, lo, hi = component_boxes(comp, np.asarray(net.shape, dtype=np.int64), ncomp)
         big = np.flatnonzero(count > self.small)
         own = [c for c in big if _volume(_box(net, lo[c], hi[c])) <= MG_WINDOW_SHARE * net.size]
         if len(own) < big.size and not own:
