@@ -49,8 +49,11 @@ MG_FLOOR = 1e-17
 MG_MAX_LEVELS = 24
 #: Cells left at which SuperLU finishes at once (its factors of so few cells
 #: cost less than the further levels would), on 2-D grids and on grids of
-#: more axes (whose factors fill in faster).
-MG_SUPERLU_REST = {2: 65536, 3: 8192}
+#: more axes (whose factors fill in faster).  In 2-D, 16,384: of the 49,255
+#: cells nav2_warehouse's second level leaves, a level on their own box and
+#: SuperLU on the 4,175 left after it take about 0.1 s less than SuperLU on
+#: them all.
+MG_SUPERLU_REST = {2: 16384, 3: 8192}
 #: A level whose solve stops above this relative residual raises its own
 #: acceptance threshold to this many times its residual.
 _MARGIN = 1e3
