@@ -95,8 +95,13 @@ def _order_nd(unk, seeds, shape, periodic):  # pragma: no cover - compiled
     while head < n:
         c = queue[head]
         head += 1
+        r = c  # the coordinates by nd - 1 divisions (a division costs tens of cycles)
         for a in range(nd):
-            i = (c // strides[a]) % shape[a]
+            if a + 1 < nd:
+                i = r // strides[a]
+                r -= i * strides[a]
+            else:
+                i = r
             for s in (-1, 1):
                 j = i + s
                 if j < 0 or j >= shape[a]:
