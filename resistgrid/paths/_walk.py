@@ -33,6 +33,7 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
     bs = np.empty(nd)
     grow = np.empty(nd)
     q = np.empty(nd)
+    ratio = np.empty(nd)
     small = np.empty(nd, dtype=np.bool_)
     inv_h2 = np.empty(nd)
     for a in range(nd):
@@ -75,12 +76,13 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
         if scale == 0.0:
             status = FLAT
             break
+        inv = 1.0 / scale
         tmin = np.inf
         axis = -1
         direction = 0
         for a in range(nd):
-            lo = vlo[a] / scale
-            hi = vhi[a] / scale
+            lo = vlo[a] * inv
+            hi = vhi[a] * inv
             vlo[a] = lo
             vhi[a] = hi
             b = hi - lo
@@ -93,11 +95,13 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
                 dr = -1
             else:
                 continue
-            z = b * d / v0
+            # t = ln(v_face / v0) / b = ln(1 + z) / b, z = b d / v0 > -1
+            w = d / v0
+            z = b * w
             if abs(z) < 1e-10:
-                t = d / v0 * (1.0 - 0.5 * z)
+                t = w * (1.0 - 0.5 * z)
             else:
-                t = d / v0 * (math.log1p(z) / z)
+                t = math.log1p(z) / b
             if t < tmin:
                 tmin = t
                 axis = a
@@ -125,11 +129,17 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
         for a in range(nd):
             sprev[a] = s[a]
             b = vhi[a] - vlo[a]
-            v0s[a] = vlo[a] + b * (s[a] + 0.5)
+            v0 = vlo[a] + b * (s[a] + 0.5)
+            v0s[a] = v0
             bs[a] = b
             y = b * dt
             small[a] = abs(y) < 1e-8
-            grow[a] = 0.0 if small[a] else math.expm1(y)
+            if small[a]:
+                grow[a] = 0.0
+                ratio[a] = 0.0
+            else:
+                grow[a] = math.expm1(y)
+                ratio[a] = v0 / b
             q[a] = 0.0
         for k in range(1, substeps + 1):
             t = dt * k
@@ -141,7 +151,7 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
                     move = v0s[a] * t * (1.0 + 0.5 * bs[a] * t)
                 else:
                     q[a] += grow[a] * (1.0 + q[a])
-                    move = v0s[a] * (q[a] / bs[a])
+                    move = ratio[a] * q[a]
                 snew[a] = min(0.5, max(-0.5, s[a] + move))
             seg = 0.0
             wseg = 0.0
