@@ -70,17 +70,17 @@ def test_threaded_sweeps_give_the_single_thread_iterates(dims, chunk, bc, wrap, 
     e = rng.standard_normal(nc)
     x1, x2 = x0.copy(), x0.copy()
     r1, r2 = np.zeros(nc), np.zeros(nc)
-    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.agg, r1, 0, zero)
-    K.grid_sweep_restrict_par(x2, b, F.w, F.d, *F.g, *F.per, F.agg, r2, zero, cuts)
+    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.span, F.agg, r1, 0, zero)
+    K.grid_sweep_restrict_par(x2, b, F.w, F.d, *F.g, *F.per, F.span, F.agg, r2, zero, cuts)
     np.testing.assert_array_equal(x2, x1)
     np.testing.assert_allclose(r2, r1, rtol=1e-13, atol=1e-13 * np.abs(r1).max())
-    d1 = K.grid_prolong_sweep(x1, b, F.w, *F.g, *F.per, F.agg, e, 1.5, 0)
-    d2 = K.grid_prolong_sweep_par(x2, b, F.w, *F.g, *F.per, F.agg, e, 1.5, cuts)
+    d1 = K.grid_prolong_sweep(x1, b, F.w, *F.g, *F.per, F.span, F.agg, e, 1.5, 0)
+    d2 = K.grid_prolong_sweep_par(x2, b, F.w, *F.g, *F.per, F.span, F.agg, e, 1.5, cuts)
     np.testing.assert_array_equal(x2, x1)
     assert d2 == pytest.approx(d1, rel=1e-12, abs=1e-12)
     q1, q2 = np.empty_like(x1), np.empty_like(x1)
-    a1 = K.grid_apply(x1, q1, F.d, *F.g, *F.per)
-    a2 = K.grid_apply_par(x1, q2, F.d, *F.g, *F.per, cuts.size - 1)
+    a1 = K.grid_apply(x1, q1, F.d, *F.g, *F.per, F.span)
+    a2 = K.grid_apply_par(x1, q2, F.d, *F.g, *F.per, F.span, cuts.size - 1)
     np.testing.assert_array_equal(q2, q1)
     assert a2 == pytest.approx(a1, rel=1e-12, abs=1e-12)
 
@@ -241,18 +241,82 @@ def test_a_sweep_is_every_red_cell_then_every_black_one(shape, periodic):
     b = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
     x0 = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
     x1, ref = x0.copy(), x0.copy()
-    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.agg, np.zeros(F.n), 0, False)
+    K.grid_sweep_restrict(x1, b, F.w, F.d, *F.g, *F.per, F.span, F.agg, np.zeros(F.n), 0, False)
     n0, n1 = F.shape3[:2]
     for c in (0, 1):  # the unfused reference, row by row
         for i in range(n0):
             for j in range(n1):
-                K.relax_rows(ref, b, F.w, *F.g, *F.per, i, j, j + 1, c, False)
+                K.relax_rows(ref, b, F.w, *F.g, *F.per, F.span, i, j, j + 1, c, False)
     np.testing.assert_array_equal(x1, ref)
     # and the backward sweep is its exact reverse: black cells, then red ones
     x2, ref2 = x0.copy(), x0.copy()
-    K.grid_prolong_sweep(x2, b, F.w, *F.g, *F.per, F.agg, np.zeros(F.n), 0.0, 0)
+    K.grid_prolong_sweep(x2, b, F.w, *F.g, *F.per, F.span, F.agg, np.zeros(F.n), 0.0, 0)
     for c in (1, 0):
         for i in range(n0 - 1, -1, -1):
             for j in range(n1 - 1, -1, -1):
-                K.relax_rows(ref2, b, F.w, *F.g, *F.per, i, j, j + 1, c, True)
+                K.relax_rows(ref2, b, F.w, *F.g, *F.per, F.span, i, j, j + 1, c, True)
     np.testing.assert_array_equal(x2, ref2)
+
+
+@settings(max_examples=25, deadline=None)
+@given(ndim=st.sampled_from([2, 3]), wrap=st.booleans(), seed=st.integers(0, 10_000),
+       radius=st.floats(0.2, 0.9))
+def test_sweeps_within_the_rows_spans_give_the_whole_rows_iterates(ndim, wrap, seed, radius):
+    """A level whose unknowns fill part of each row (a shell far from the goal,
+    as a level of the robust solve leaves) is swept over each row's span of
+    unknowns only; the iterate, the restricted residual and ``b . x`` are those
+    of sweeping every cell of every row, on one thread and on several."""
+    shape = (40, 36) if ndim == 2 else (18, 16, 14)
+    grid = _grid(shape, seed, fraction=0.1, periodic=(False,) * (ndim - 1) + (wrap,))
+    net, _ = _fine(grid, "dirichlet")
+    far = np.linalg.norm(np.indices(shape) / np.array(shape).reshape((-1,) + (1,) * ndim),
+                         axis=0) > radius
+    sub = rg.network.build_network(grid)
+    R = net.unknown & far
+    assume(R.any())
+    import resistgrid.precision._multigrid as PM
+    h = M.Hierarchy(PM.u_network(sub, ~R, np.zeros(shape)))
+    F = h.fine
+    assume(h.levels and F.colour == 0)
+    spans = F.span
+    assert (spans[..., 1] - spans[..., 0]).sum() < F.n  # some rows are cut short
+    whole = np.zeros_like(spans)
+    whole[..., 1] = F.shape3[2]
+    rng = np.random.default_rng(seed)
+    b = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    x0 = np.where(F.w > 0, rng.standard_normal(F.shape3), 0.0)
+    nc = h._work[0][1].size
+    e = rng.standard_normal(nc)
+    m3 = F.shape3[0] if F.shape3[0] > 1 else F.shape3[1]
+    cuts = _cuts(m3, [8])
+    for zero in (False, True):
+        xs, rs, ds = [], [], []
+        for sp in (spans, whole):
+            x = x0.copy()
+            r = np.zeros(nc)
+            K.grid_sweep_restrict(x, b, F.w, F.d, *F.g, *F.per, sp, F.agg, r, 0, zero)
+            d = K.grid_prolong_sweep(x, b, F.w, *F.g, *F.per, sp, F.agg, e, 1.5, 0)
+            xp = x0.copy()
+            rp = np.zeros(nc)
+            K.grid_sweep_restrict_par(xp, b, F.w, F.d, *F.g, *F.per, sp, F.agg, rp, zero, cuts)
+            dp = K.grid_prolong_sweep_par(xp, b, F.w, *F.g, *F.per, sp, F.agg, e, 1.5, cuts)
+            xs += [x, xp]
+            rs += [r, rp]
+            ds += [d, dp]
+        np.testing.assert_array_equal(xs[0], xs[2])
+        np.testing.assert_array_equal(xs[1], xs[3])
+        np.testing.assert_array_equal(rs[0], rs[2])
+        np.testing.assert_array_equal(rs[1], rs[3])
+        assert ds[0] == ds[2] and ds[1] == ds[3]
+    # the operator: 0 outside the spans, written over whatever the buffer held
+    qs, dots = [], []
+    for sp in (spans, whole):
+        for nt in (0, 2):
+            q = rng.standard_normal(F.shape3)
+            dots.append(K.grid_apply_par(x0, q, F.d, *F.g, *F.per, sp, nt) if nt
+                        else K.grid_apply(x0, q, F.d, *F.g, *F.per, sp))
+            qs.append(q)
+    for q, dot in zip(qs[1:], dots[1:]):
+        np.testing.assert_array_equal(q, qs[0])
+        assert dot == pytest.approx(dots[0], rel=1e-13)
+    np.testing.assert_array_equal(qs[0][F.w == 0], 0.0)

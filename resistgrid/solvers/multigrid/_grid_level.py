@@ -13,7 +13,7 @@ from . import _kernels as K
 from ._diagonal import add_walls
 from ._graph_level import GraphLevel, red_first
 
-__all__ = ["PAR_MIN", "GridLevel", "crop_box", "runs_threaded"]
+__all__ = ["PAR_MIN", "GridLevel", "crop_box", "row_spans", "runs_threaded"]
 
 #: Grid levels with fewer cells than this are swept on one thread: below it
 #: the threads' start-up costs more than half a sweep saves.
@@ -30,6 +30,25 @@ def block_sum(arr: np.ndarray, axes) -> np.ndarray:
     """Sums over pairs of neighbouring entries (2-blocks) along ``axes`` (3-D)."""
     axes = set(axes)
     return K.block_sum(np.ascontiguousarray(arr), 0 in axes, 1 in axes, 2 in axes)
+
+
+def row_spans(unknown: np.ndarray) -> np.ndarray:
+    """``[i, j] = lo, hi``: the first unknown of row ``(i, j)`` of a 3-D mask
+    along its last axis and one past the last; ``0, 0`` where it has none.
+
+    Examples
+    --------
+    >>> m = np.zeros((1, 2, 6), bool)
+    >>> m[0, 0, 2] = m[0, 0, 4] = True
+    >>> row_spans(m).tolist()
+    [[[2, 5], [0, 0]]]
+    """
+    n2 = unknown.shape[2]
+    some = unknown.any(axis=2)
+    span = np.zeros(unknown.shape[:2] + (2,), dtype=np.int64)
+    span[..., 0] = np.where(some, np.argmax(unknown, axis=2), 0)
+    span[..., 1] = np.where(some, n2 - np.argmax(unknown[:, :, ::-1], axis=2), 0)
+    return span
 
 
 def crop_box(unknown: np.ndarray, per, offset=(0, 0, 0), shape=None) -> tuple:
@@ -74,6 +93,7 @@ class GridLevel:
         # red-black is a proper colouring unless a periodic axis has odd length
         self.colour = -1 if any(p and n % 2 for p, n in zip(self.per, self.shape3)) else 0
         self._agg = None
+        self._span = None
         #: ``(v_fixed, shift, b)``: the right-hand side of the unknowns
         #: ``phi - shift`` last computed on this level, for the network whose
         #: fixed voltages are that very array (read only).
@@ -84,6 +104,15 @@ class GridLevel:
         #: Where this level's cells sit in the network's cell array seen as
         #: 3-D (a box of it for a cropped finest level).
         self.box = tuple(slice(0, n) for n in self.shape3)
+
+    @property
+    def span(self) -> np.ndarray:
+        """Per row of the box (``[i, j]``): the first unknown along the last
+        axis and one past the last (``0, 0`` for a row without one), which
+        bound the sweeps' visits."""
+        if self._span is None:
+            self._span = row_spans(self.unknown)
+        return self._span
 
     @property
     def agg(self) -> np.ndarray:
@@ -247,8 +276,8 @@ class GridLevel:
 
     def apply(self, p, q, workers: int = 1) -> float:
         if runs_threaded(workers, self.n):
-            return K.grid_apply_par(p, q, self.d, *self.g, *self.per, workers)
-        return K.grid_apply(p, q, self.d, *self.g, *self.per)
+            return K.grid_apply_par(p, q, self.d, *self.g, *self.per, self.span, workers)
+        return K.grid_apply(p, q, self.d, *self.g, *self.per, self.span)
 
     def sweep(self, x, b, forward: bool) -> None:
         """One forward sweep, or its reverse (the fused kernels without transfers)."""
@@ -261,18 +290,18 @@ class GridLevel:
         """A forward sweep (from ``x = 0`` if ``zero``), then ``rc = P^T (b - A x)``."""
         cuts = self.cuts(workers)
         if cuts is not None:
-            K.grid_sweep_restrict_par(x, b, self.w, self.d, *self.g, *self.per, self.agg,
+            K.grid_sweep_restrict_par(x, b, self.w, self.d, *self.g, *self.per, self.span, self.agg,
                                       rc.reshape(-1), zero, cuts)
             return
-        K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.agg,
+        K.grid_sweep_restrict(x, b, self.w, self.d, *self.g, *self.per, self.span, self.agg,
                               rc.reshape(-1), self.colour, zero)
 
     def prolong_sweep(self, x, b, ec, alpha, workers: int = 1) -> float:
         """``x += alpha P ec`` and a backward sweep; returns ``b . x``."""
         cuts = self.cuts(workers)
         if cuts is not None:
-            return K.grid_prolong_sweep_par(x, b, self.w, *self.g, *self.per, self.agg,
+            return K.grid_prolong_sweep_par(x, b, self.w, *self.g, *self.per, self.span, self.agg,
                                             ec.reshape(-1), alpha, cuts)
-        return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.agg,
+        return K.grid_prolong_sweep(x, b, self.w, *self.g, *self.per, self.span, self.agg,
                                     ec.reshape(-1), alpha, self.colour)
 

@@ -12,9 +12,11 @@ __all__ = ["apply_rows", "grid_apply", "grid_apply_par"]
 
 
 @njit(**JIT)
-def apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, r_lo, r_hi):
+def apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, span, r_lo, r_hi):
     """``q = A p`` over rows ``r_lo .. r_hi - 1`` (row ``r`` is ``(r // n1, r % n1)``);
-    returns ``p . q`` there."""
+    returns ``p . q`` there.  Outside a row's span of unknowns (``span[i, j]``,
+    see :func:`~resistgrid.solvers.multigrid._kernels.relax_rows`) ``q`` is
+    set to 0 without reading the stencil."""
     n0, n1, n2 = p.shape
     dot = 0.0
     for r in range(r_lo, r_hi):
@@ -27,8 +29,14 @@ def apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, r_lo, r_hi):
         kind = 2
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-        k0 = 0
-        klast = k0 + ((n2 - 1 - k0) // 1) * 1  # < k0: the row has no such cell
+        k0 = span[i, j, 0]
+        klast = span[i, j, 1] - 1
+        for k in range(k0):
+            q[i, j, k] = 0.0
+        for k in range(max(klast + 1, k0), n2):
+            q[i, j, k] = 0.0
+        if klast < k0:
+            continue
         first = k0 == 0
         last = klast == n2 - 1 and klast > 0
         k_first = k0 + 1 if first else k0
@@ -125,17 +133,17 @@ def apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, r_lo, r_hi):
 
 
 @njit(**JIT)
-def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2):
+def grid_apply(p, q, d, g0, g1, g2, p0, p1, p2, span):
     """``q = A p`` at the unknowns (``d > 0``), 0 elsewhere; returns ``p . q``."""
-    return apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, 0, p.shape[0] * p.shape[1])
+    return apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, span, 0, p.shape[0] * p.shape[1])
 
 
 @njit(**PARALLEL)
-def grid_apply_par(p, q, d, g0, g1, g2, p0, p1, p2, nt):
+def grid_apply_par(p, q, d, g0, g1, g2, p0, p1, p2, span, nt):
     """:func:`grid_apply` on ``nt`` threads (chunks of rows); returns ``p . q``."""
     rows = p.shape[0] * p.shape[1]
     part = np.zeros(nt)
     for c in prange(nt):
-        part[c] = apply_rows(p, q, d, g0, g1, g2, p0, p1, p2,
+        part[c] = apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, span,
                              (rows * c) // nt, (rows * (c + 1)) // nt)
     return part.sum()

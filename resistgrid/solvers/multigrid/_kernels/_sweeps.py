@@ -10,6 +10,11 @@ The stencil is written out inside each loop (numba would otherwise pay a
 call with reference counting per cell), the end cells of a row included:
 one inlined helper for those made the 1024^2 solve about 10 % slower.
 
+Each row is visited only over its span of unknowns (``span[i, j]``: the
+first unknown and one past the last), so a level whose unknowns fill part
+of its box -- the cells a level of ``solve_robust`` leaves, a shell far from
+the goal -- sweeps about its unknowns, not its box; the iterate is the same.
+
 The ``*_par`` kernels run the same updates on several threads (numba
 ``prange`` over chunks of slabs), for the grid levels large enough to pay
 for starting them.
@@ -52,10 +57,12 @@ __all__ = [
 
 
 @njit(**JIT)
-def relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
+def relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, j_lo, j_hi, c, rev):
     """Gauss-Seidel update of the colour-``c`` cells ((i + j + k) % 2 == c) of
     rows ``j_lo .. j_hi - 1`` of plane ``i``, in order or in exact reverse order;
-    returns the sum of ``b x`` over the updated cells.
+    returns the sum of ``b x`` over the updated cells.  Only the cells of a
+    row's span (``span[i, j] = lo, hi``: ``lo <= k < hi``) are visited; the
+    level has no unknown outside it, and there an update would write 0 again.
 
     The two ends of a row take every boundary case (periodic wrap); the cells
     between them run a branch-free loop.  Those are two apart, so none reads
@@ -72,8 +79,13 @@ def relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
         kind = 2
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-        k0 = (i + j + c) & 1
-        klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
+        # the colour's first and last cells in the row's span of unknowns
+        k0 = span[i, j, 0]
+        k0 += (i + j + c + k0) & 1
+        klast = span[i, j, 1] - 1
+        klast -= (i + j + c + klast) & 1
+        if klast < k0:
+            continue
         first = k0 == 0
         last = klast == n2 - 1 and klast > 0
         k_first = k0 + 2 if first else k0
@@ -169,9 +181,9 @@ def relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, c, rev):
 
 
 @njit(**JIT)
-def residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, rc):
+def residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, span, i, j_lo, j_hi, colour, agg, rc):
     """``rc[agg] += b - A x`` over the colour-``colour`` cells of rows
-    ``j_lo .. j_hi - 1`` of plane ``i``."""
+    ``j_lo .. j_hi - 1`` of plane ``i`` (in each row's span)."""
     n0, n1, n2 = x.shape
     for j in range(j_lo, j_hi):
         ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
@@ -181,8 +193,12 @@ def residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, r
         kind = 2
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-        k0 = (i + j + colour) & 1
-        klast = k0 + ((n2 - 1 - k0) // 2) * 2  # < k0: the row has no such cell
+        k0 = span[i, j, 0]
+        k0 += (i + j + colour + k0) & 1
+        klast = span[i, j, 1] - 1
+        klast -= (i + j + colour + klast) & 1
+        if klast < k0:
+            continue
         first = k0 == 0
         last = klast == n2 - 1 and klast > 0
         k_first = k0 + 2 if first else k0
@@ -278,14 +294,15 @@ def residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, j_lo, j_hi, colour, agg, r
 
 
 @njit(**JIT)
-def prolong_rows(x, agg, ec, alpha, i, j_lo, j_hi, colour):
+def prolong_rows(x, agg, ec, alpha, span, i, j_lo, j_hi, colour):
     """``x += alpha ec[agg]`` over the rows where ``agg >= 0`` (branch-free): every
-    cell (``colour < 0``) or the cells of one colour."""
-    n2 = x.shape[2]
+    cell (``colour < 0``) or the cells of one colour, in each row's span."""
     step = 1 if colour < 0 else 2
     for j in range(j_lo, j_hi):
-        k0 = 0 if colour < 0 else (i + j + colour) & 1
-        for u in range((n2 - k0 + step - 1) // step):
+        k0 = span[i, j, 0]
+        if colour >= 0:
+            k0 += (i + j + colour + k0) & 1
+        for u in range((span[i, j, 1] - k0 + step - 1) // step):
             k = k0 + step * u
             a = agg[i, j, k]
             x[i, j, k] += (alpha * (a >= 0)) * ec[max(a, 0)]
@@ -307,7 +324,7 @@ def slab(t, planes, n1):
 
 
 @njit(**JIT)
-def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zero):
+def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, span, agg, rc, colour, zero):
     """A forward sweep, then ``rc = P^T (b - A x)``, in one pass.
 
     The residual of plane (row) ``t`` is taken once planes ``t - 1 .. t + 1``
@@ -336,7 +353,7 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zer
                 zero_rows(x, i, jl, jh)
     if first:
         i, jl, jh = slab(m - 1, planes, n1)
-        relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
+        relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, False)
     for s in range(m + 3):
         if zero and 2 <= s + 1 < m - 2:
             i, jl, jh = slab(s + 1, planes, n1)
@@ -345,7 +362,7 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zer
             t = s - c
             if s <= m and 0 <= t < m and not (first and c == 0 and t == m - 1):
                 i, jl, jh = slab(t, planes, n1)
-                relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, False)
+                relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, c, False)
         # which plane's residual is due now
         if s <= m:
             t = s - 2 if s >= 2 and not (wrap and s == 2) else -1
@@ -357,11 +374,11 @@ def grid_sweep_restrict(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, colour, zer
             continue
         i, jl, jh = slab(t, planes, n1)
         for col in range(2 if colour < 0 else 1):
-            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, col, agg, rc)
+            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, span, i, jl, jh, col, agg, rc)
 
 
 @njit(**JIT)
-def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, colour):
+def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, span, agg, ec, alpha, colour):
     """``x += alpha P ec``, then a backward sweep, in one pass; returns ``b . x``.
 
     The prolongation runs two planes ahead of the sweep (plane 0 of a
@@ -379,29 +396,29 @@ def grid_prolong_sweep(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, colour):
     last = wrap and colour == 0
     for t in range(m - 1, max(m - 3, -1), -1):
         i, jl, jh = slab(t, planes, n1)
-        prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
+        prolong_rows(x, agg, ec, alpha, span, i, jl, jh, colour)
     if wrap and m > 2:
         i, jl, jh = slab(0, planes, n1)
-        prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
+        prolong_rows(x, agg, ec, alpha, span, i, jl, jh, colour)
     dot = 0.0
     for s in range(m, -1, -1):
         t = s - 2
         if 0 <= t < m - 2 and not (wrap and t == 0):
             i, jl, jh = slab(t, planes, n1)
-            prolong_rows(x, agg, ec, alpha, i, jl, jh, colour)
+            prolong_rows(x, agg, ec, alpha, span, i, jl, jh, colour)
         for c in range(1, -1, -1):
             t = s - c
             if 0 <= t < m and not (last and c == 0 and t == m - 1):
                 i, jl, jh = slab(t, planes, n1)
-                dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, c, True)
+                dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, c, True)
     if last:
         i, jl, jh = slab(m - 1, planes, n1)
-        dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, True)
+        dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, True)
     return dot
 
 
 @njit(**JIT)
-def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi, m, wrap):
+def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, span, agg, rc, zero, planes, lo, hi, m, wrap):
     """The forward sweep and red residuals of slabs ``lo .. hi - 1``, less
     what :func:`grid_sweep_restrict_par` does at the cuts."""
     n1 = x.shape[1]
@@ -417,19 +434,19 @@ def _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes, lo, hi
             zero_rows(x, i, jl, jh)
         if s < hi and not (cut_lo and s == lo) and not (cut_hi and s == hi - 1):
             i, jl, jh = slab(s, planes, n1)
-            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
+            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, False)
         t = s - 1
         if lo <= t < hi:
             i, jl, jh = slab(t, planes, n1)
-            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, False)
+            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 1, False)
         t = s - 2
         if lo <= t < hi and not (cut_lo and t == lo) and not (cut_hi and t == hi - 1):
             i, jl, jh = slab(t, planes, n1)
-            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, agg, rc)
+            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, agg, rc)
 
 
 @njit(**PARALLEL)
-def grid_sweep_restrict_par(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, cuts):
+def grid_sweep_restrict_par(x, b, w, d, g0, g1, g2, p0, p1, p2, span, agg, rc, zero, cuts):
     """:func:`grid_sweep_restrict` (``colour=0``) on ``cuts.size - 1``
     threads; ``cuts`` are the chunk bounds (even,
     ``0 = cuts[0] < ... < cuts[-1] = m``, at least 4 slabs apart)."""
@@ -448,19 +465,19 @@ def grid_sweep_restrict_par(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, c
                 zero_rows(x, i, jl, jh)
         for t in range(cut - 1, cut + 1):
             i, jl, jh = slab(t % m, planes, n1)
-            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, False)
+            relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, False)
     for c in prange(nt):
-        _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, agg, rc, zero, planes,
+        _fwd_chunk(x, b, w, d, g0, g1, g2, p0, p1, p2, span, agg, rc, zero, planes,
                    cuts[c], cuts[c + 1], m, wrap)
     for c in range(0 if wrap else 1, nt):
         cut = cuts[c]
         for t in range(cut - 1, cut + 1):
             i, jl, jh = slab(t % m, planes, n1)
-            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, agg, rc)
+            residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, agg, rc)
 
 
 @njit(**JIT)
-def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, m, wrap):
+def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, span, agg, ec, alpha, planes, lo, hi, m, wrap):
     """The prolongation and backward sweep of slabs ``lo .. hi - 1``, less
     what :func:`grid_prolong_sweep_par` does at the cuts; returns ``b . x``
     over the cells it updates."""
@@ -470,25 +487,25 @@ def _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes, lo, hi, 
     if not cut_hi:
         for t in range(hi - 1, hi - 3, -1):
             i, jl, jh = slab(t, planes, n1)
-            prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+            prolong_rows(x, agg, ec, alpha, span, i, jl, jh, 0)
     dot = 0.0
     for s in range(hi, lo - 1, -1):
         t = s - 2
         if lo <= t < hi - 2 and not (cut_lo and t < lo + 2):
             i, jl, jh = slab(t, planes, n1)
-            prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+            prolong_rows(x, agg, ec, alpha, span, i, jl, jh, 0)
         t = s - 1
         if lo <= t < hi and not (cut_lo and t == lo) and not (cut_hi and t == hi - 1):
             i, jl, jh = slab(t, planes, n1)
-            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, True)
+            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 1, True)
         if s < hi:
             i, jl, jh = slab(s, planes, n1)
-            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 0, True)
+            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 0, True)
     return dot
 
 
 @njit(**PARALLEL)
-def grid_prolong_sweep_par(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, cuts):
+def grid_prolong_sweep_par(x, b, w, g0, g1, g2, p0, p1, p2, span, agg, ec, alpha, cuts):
     """:func:`grid_prolong_sweep` (``colour=0``) on ``cuts.size - 1`` threads
     (``cuts`` as for :func:`grid_sweep_restrict_par`); returns ``b . x``."""
     n1 = x.shape[1]
@@ -501,12 +518,12 @@ def grid_prolong_sweep_par(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, cuts
         cut = cuts[c]
         for t in range(cut - 2, cut + 2):
             i, jl, jh = slab(t % m, planes, n1)
-            prolong_rows(x, agg, ec, alpha, i, jl, jh, 0)
+            prolong_rows(x, agg, ec, alpha, span, i, jl, jh, 0)
         for t in range(cut, cut - 2, -1):
             i, jl, jh = slab(t % m, planes, n1)
-            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, i, jl, jh, 1, True)
+            dot += relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, jl, jh, 1, True)
     part = np.zeros(nt)
     for c in prange(nt):
-        part[c] = _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, agg, ec, alpha, planes,
+        part[c] = _bwd_chunk(x, b, w, g0, g1, g2, p0, p1, p2, span, agg, ec, alpha, planes,
                              cuts[c], cuts[c + 1], m, wrap)
     return dot + part.sum()
