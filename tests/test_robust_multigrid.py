@@ -1,9 +1,11 @@
 """The precision-robust potential by multigrid levels (3-D worlds, periodic
 configuration spaces) against SuperLU's extended substitutions."""
 
+import warnings
+
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import resistgrid as rg
@@ -286,3 +288,35 @@ def test_multigrid_levels_name_a_bad_argument():
     assert info["iterations"] == [] and sizes == [info["superlu"]] == [int(conn.sum())]
     assert round(float(log_u[1, 30] / np.log(10)), 1) == round(float(
         rg.solve_robust(rg.gallery.corridor(30)).log10_u[1, 30]), 1)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**16), ndim=st.sampled_from([2, 3]),
+       bc=st.sampled_from(["dirichlet", "neumann"]), wall=st.sampled_from(["fixed", "open"]),
+       wrap=st.booleans(), share=st.floats(0.05, 0.9))
+def test_property_rest_system_is_the_networks_own(seed, ndim, bc, wall, wrap, share):
+    """The system SuperLU solves for the cells a level leaves, assembled from
+    those cells alone, is the reduced system of the network that holds every
+    other cell at its value (periodic axes, open edges and wall rails
+    included)."""
+    from resistgrid.precision._multigrid import _boundary_data, rest_system, u_network
+
+    rng = np.random.default_rng(seed)
+    n = 16 if ndim == 2 else 7
+    g = rg.gallery.rooms((n,) * ndim, room=3, seed=seed)
+    grid = rg.Grid(g.labels, periodic=(wrap,) + (False,) * (ndim - 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rg.FlatFieldWarning)
+        net = build_network(grid, bc=bc, wall=wall)
+    conn = goal_connected(net) & net.unknown
+    R = conn & (rng.random(net.shape) < share)
+    log_u = np.where(conn & ~R, rng.normal(-5, 3, net.shape),
+                     np.where(net.labels == rg.GOAL, 0.0, -np.inf))
+    front = conducting_dilation(net, R) & ~R & np.isfinite(log_u)
+    assume(R.any() and front.any())
+    v, s = _boundary_data(net, log_u, R)
+    A0, b0 = u_network(net, ~R, v).reduced_system()
+    A, b, ls = rest_system(net, log_u, R)
+    assert ls == s
+    np.testing.assert_allclose(A.toarray(), A0.toarray(), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(b, b0, rtol=1e-13, atol=1e-300)

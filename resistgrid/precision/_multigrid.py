@@ -23,6 +23,7 @@ import dataclasses
 import warnings
 
 import numpy as np
+import scipy.sparse as sp
 
 from .._validation import check_integer, check_mask, check_positive, check_workers
 from ..connectivity import components
@@ -37,7 +38,7 @@ from ._extended import extended_lu_solve
 from ._levels import level_scheme
 
 __all__ = ["MG_FLOOR", "MG_MAX_LEVELS", "MG_SUPERLU_REST", "MG_THRESHOLD", "MG_WINDOW_SHARE",
-           "conducting_dilation", "multigrid_levels", "u_network"]
+           "conducting_dilation", "multigrid_levels", "rest_system", "u_network"]
 
 #: A multigrid level accepts the cells whose value exceeds this fraction of
 #: its boundary data (the float64 solve keeps ~1e-15 of it: the accepted
@@ -307,13 +308,91 @@ def _boundary_data(net: Network, log_u: np.ndarray, R: np.ndarray):
     return v, s
 
 
+def rest_system(net: Network, log_u: np.ndarray, R: np.ndarray):
+    """The Kirchhoff system of the hitting probability on the cells ``R``
+    alone, every other cell held at its ``u`` (``exp(log_u)``, 0 where
+    ``-inf``), the wall rail at 0 V: ``A`` (CSR, rows in the C order of
+    ``R``'s cells), ``b / s`` and ``ln s``, ``s`` the largest ``u`` next to
+    ``R``.  The work is that of ``R``'s cells and their neighbours, not of
+    the grid: the cells a level leaves to SuperLU are few, however large
+    the box they are scattered over.
+
+    Examples
+    --------
+    >>> import numpy as np, resistgrid as rg
+    >>> net = rg.build_network(rg.gallery.corridor(4))    # goal, then 4 free cells
+    >>> log_u = np.full(net.shape, -np.inf)
+    >>> log_u[1, 1], log_u[1, 2] = 0.0, np.log(0.25)     # the goal, a resolved cell
+    >>> R = np.zeros(net.shape, bool)
+    >>> R[1, 3:5] = True
+    >>> A, b, ls = rest_system(net, log_u, R)
+    >>> A.toarray().tolist(), b.tolist(), round(float(np.exp(ls)), 2)
+    ([[4.0, -1.0], [-1.0, 4.0]], [1.0, 0.0], 0.25)
+    """
+    shape, nd = net.shape, net.ndim
+    cells = np.flatnonzero(R.ravel())
+    coords = np.unravel_index(cells, shape)
+    flat_log = log_u.ravel()
+    inside = R.ravel()
+    diag = np.zeros(cells.size)
+    rows, cols, vals, feed, feed_g = [], [], [], [], []
+    for a in range(nd):
+        n, per = shape[a], net.periodic[a]
+        stride = int(np.prod(shape[a + 1:], dtype=np.int64))
+        pshape = list(shape)
+        pshape[a] = n if per else n - 1
+        for up in (True, False):
+            ca = coords[a]
+            has = np.ones(cells.size, bool) if per else (ca < n - 1 if up else ca > 0)
+            if up:
+                nb = np.where(ca < n - 1, cells + stride, cells - (n - 1) * stride)
+                pc = list(coords)
+            else:
+                nb = np.where(ca > 0, cells - stride, cells + (n - 1) * stride)
+                pc = list(coords)
+                pc[a] = (ca - 1) % n
+            idx = np.flatnonzero(has)
+            if idx.size == 0 or pshape[a] == 0:
+                continue
+            g = net.g[a][tuple(c[idx] for c in pc)]
+            nbi = nb[idx]
+            diag[idx] += g
+            own = inside[nbi] & (g > 0)
+            rows.append(idx[own])
+            cols.append(np.searchsorted(cells, nbi[own]))
+            vals.append(-g[own])
+            out = ~inside[nbi] & (g > 0)
+            feed.append((idx[out], nbi[out]))
+            feed_g.append(g[out])
+        if net.g_wall[a] is not None:
+            face = tuple(c for b_, c in enumerate(coords) if b_ != a)
+            fshape = tuple(m for b_, m in enumerate(shape) if b_ != a)
+            for at, gw in zip((0, n - 1), net.g_wall[a]):
+                on = np.flatnonzero(coords[a] == at)
+                if on.size:
+                    diag[on] += np.asarray(gw).reshape(fshape)[tuple(c[on] for c in face)]
+    rows_f = np.concatenate([r for r, _ in feed]) if feed else np.zeros(0, np.int64)
+    nbs_f = np.concatenate([c for _, c in feed]) if feed else np.zeros(0, np.int64)
+    g_f = np.concatenate(feed_g) if feed_g else np.zeros(0)
+    lf = flat_log[nbs_f]
+    fin = np.isfinite(lf)
+    if not fin.any():
+        raise ParameterError("rest_system needs a resolved cell next to R; got none")
+    ls = float(lf[fin].max())
+    with np.errstate(under="ignore"):
+        b = np.bincount(rows_f, weights=g_f * np.exp(lf - ls), minlength=cells.size)
+    n_r = cells.size
+    A = sp.csr_matrix((np.concatenate(vals + [diag]),
+                       (np.concatenate(rows + [np.arange(n_r)]),
+                        np.concatenate(cols + [np.arange(n_r)]))), shape=(n_r, n_r))
+    return A, b, ls
+
+
 def _superlu_rest(net: Network, log_u: np.ndarray, R: np.ndarray) -> None:
     """Fill ``log_u`` on ``R`` from its resolved neighbours with SuperLU's
     factors of ``A_RR`` (extended-range substitutions, the float64 level
     scheme where those do not apply)."""
-    v, s = _boundary_data(net, log_u, R)
-    sub = u_network(net, ~R, v)
-    A, b = sub.reduced_system()
+    A, b, s = rest_system(net, log_u, R)
     with np.errstate(under="ignore"):
         lu = factorize(A, net.ndim)
         L = extended_lu_solve(lu, b)
