@@ -271,9 +271,7 @@ class _Run:
             if few.any():
                 cells = R & few[np.maximum(lab, 0)]
                 self.superlu += int(count[few].sum())
-                w = _box(net, lo[few].min(axis=0), hi[few].max(axis=0))
-                win, where = window_network(net, np.zeros(net.shape), *w)
-                _superlu_rest(win, log_u[where], cells[where])
+                _superlu_rest(net, log_u, cells)  # the work of those cells alone
                 left &= ~cells
         for c in own:
             win, where = window_network(net, np.zeros(net.shape), *_box(net, lo[c], hi[c]))
