@@ -29,8 +29,10 @@ def apply_rows(p, q, d, g0, g1, g2, p0, p1, p2, span, r_lo, r_hi):
         kind = 2
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-        k0 = span[i, j, 0]
-        klast = span[i, j, 1] - 1
+        # clamped: indices the compiler knows are >= 0 need no wrap-around
+        # check, and the loops below vectorise as with constant bounds
+        k0 = max(span[i, j, 0], 0)
+        klast = min(span[i, j, 1], n2) - 1
         for k in range(k0):
             q[i, j, k] = 0.0
         for k in range(max(klast + 1, k0), n2):

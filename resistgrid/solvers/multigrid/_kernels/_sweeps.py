@@ -80,9 +80,11 @@ def relax_rows(x, b, w, g0, g1, g2, p0, p1, p2, span, i, j_lo, j_hi, c, rev):
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
         # the colour's first and last cells in the row's span of unknowns
-        k0 = span[i, j, 0]
+        # (clamped: an index the compiler knows is >= 0 needs no wrap-around
+        # check, and the loops below run at the speed of constant bounds)
+        k0 = max(span[i, j, 0], 0)
         k0 += (i + j + c + k0) & 1
-        klast = span[i, j, 1] - 1
+        klast = min(span[i, j, 1], n2) - 1
         klast -= (i + j + c + klast) & 1
         if klast < k0:
             continue
@@ -193,9 +195,9 @@ def residual_rows(x, b, d, g0, g1, g2, p0, p1, p2, span, i, j_lo, j_hi, colour, 
         kind = 2
         if jp >= 0 and jm >= 0:
             kind = 0 if ip < 0 and im < 0 else (1 if ip >= 0 and im >= 0 else 2)
-        k0 = span[i, j, 0]
+        k0 = max(span[i, j, 0], 0)  # clamped, as in relax_rows
         k0 += (i + j + colour + k0) & 1
-        klast = span[i, j, 1] - 1
+        klast = min(span[i, j, 1], n2) - 1
         klast -= (i + j + colour + klast) & 1
         if klast < k0:
             continue
@@ -299,10 +301,10 @@ def prolong_rows(x, agg, ec, alpha, span, i, j_lo, j_hi, colour):
     cell (``colour < 0``) or the cells of one colour, in each row's span."""
     step = 1 if colour < 0 else 2
     for j in range(j_lo, j_hi):
-        k0 = span[i, j, 0]
+        k0 = max(span[i, j, 0], 0)  # clamped, as in relax_rows
         if colour >= 0:
             k0 += (i + j + colour + k0) & 1
-        for u in range((span[i, j, 1] - k0 + step - 1) // step):
+        for u in range((min(span[i, j, 1], x.shape[2]) - k0 + step - 1) // step):
             k = k0 + step * u
             a = agg[i, j, k]
             x[i, j, k] += (alpha * (a >= 0)) * ec[max(a, 0)]
