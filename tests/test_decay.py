@@ -13,10 +13,16 @@ from scipy import ndimage
 
 import resistgrid as rg
 from resistgrid.network import build_network
-from resistgrid.precision import MG_SHALLOW_MIN, SHALLOW_SHARE, decay_depth, shallow_share
+from resistgrid.precision import (
+    MG_SHALLOW_MIN,
+    SHALLOW_SHARE,
+    decay_depth,
+    shallow_route,
+    shallow_share,
+)
 from resistgrid.precision._decay import _clearance, leaking_cells
 from resistgrid.precision._field import goal_conductance
-from resistgrid.solvers.nested_dissection import goal_depth_nd
+from resistgrid.solvers.nested_dissection import goal_depth_nd, goal_order
 
 
 def _seeds(net):
@@ -159,6 +165,22 @@ def test_matches_a_slow_reference_and_the_breadth_first_depth(seed, shape, densi
     reached = np.isfinite(d)
     if reached.any():
         assert share == pytest.approx((d[reached] < 3 * np.log(10)).mean())
+    # the one-pass route decision, which stops once it is certain, says the same
+    # (at the share itself, and one cell's share either side of it)
+    search = goal_order(net.unknown, seeds, net.periodic)
+    assert shallow_share(net, seeds, decades=3.0, search=search) == (share, far)
+    step = 0.5 / max(int(reached.sum()), 1)
+    for at in (share, share - step, share + step, 0.5, 0.05, 1.0):
+        if not 0 < at <= 1:
+            continue
+        shallow, steps, found = shallow_route(net, seeds, share=at, decades=3.0)
+        assert shallow == (share >= at)
+        if not shallow:
+            assert steps == far
+            np.testing.assert_array_equal(found[0], search[0])
+            np.testing.assert_array_equal(found[1], search[1])
+        else:
+            assert (steps, found) == (-1, None)
 
 
 def test_auto_takes_the_multigrid_levels_on_a_large_shallow_map_and_agrees():
@@ -210,7 +232,8 @@ def test_the_shared_warehouse_takes_the_multigrid_levels_however_far_its_cells(m
     assert rg.paths.valid_cells(f, pick, robust=True).all()
 
 
-@pytest.mark.parametrize("fn", ["decay_depth", "shallow_share", "corridor_order"])
+@pytest.mark.parametrize("fn", ["decay_depth", "shallow_share", "shallow_route",
+                                "corridor_order"])
 def test_a_malformed_seed_mask_is_a_parameter_error(fn):
     f = getattr(rg.precision, fn)
     net = build_network(rg.gallery.corridor(30))
@@ -225,6 +248,14 @@ def test_shallow_share_wants_positive_decades():
     for bad in (0, -1, float("nan")):
         with pytest.raises(rg.ParameterError, match="decades"):
             shallow_share(net, seeds, decades=bad)
+
+
+def test_shallow_route_wants_a_share_in_0_1():
+    net = build_network(rg.gallery.corridor(30))
+    seeds = net.unknown & (goal_conductance(net).reshape(net.shape) > 0)
+    for bad in (0, -0.1, 1.5, float("nan"), "x"):
+        with pytest.raises(rg.ParameterError, match=r"share must be a number in \(0, 1\]"):
+            shallow_route(net, seeds, share=bad)
 
 
 def test_goal_order_names_a_mismatched_argument():

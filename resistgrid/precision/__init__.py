@@ -19,7 +19,7 @@ factors of open 3-D space would not fit.
 
 from __future__ import annotations
 
-from ._decay import SHALLOW_DECADES, SHALLOW_SHARE, decay_depth, shallow_share
+from ._decay import SHALLOW_DECADES, SHALLOW_SHARE, decay_depth, shallow_route, shallow_share
 from ._field import RobustField
 from ._levels import DEFAULT_THRESHOLD, level_scheme
 from ._multigrid import MG_THRESHOLD, multigrid_levels
@@ -37,4 +37,4 @@ from ._solve import (
 __all__ = ["DEFAULT_THRESHOLD", "FACTORIZATIONS", "MG_SHALLOW_MIN", "MG_THRESHOLD", "MG_TORTUOSITY",
            "ND_DEPTH_LIMIT", "ORDER_FILL", "SCHEMES", "SHALLOW_DECADES", "SHALLOW_SHARE",
            "RobustField", "corridor_order", "decay_depth", "level_scheme", "multigrid_levels",
-           "shallow_share", "solve_robust"]
+           "shallow_route", "shallow_share", "solve_robust"]

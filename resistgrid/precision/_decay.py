@@ -7,13 +7,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._validation import check_mask, check_positive
+from .._validation import check_mask, check_number, check_positive
+from ..exceptions import ParameterError
 from ..network import Network
 from ..solvers._jit import JIT
-from ..solvers.nested_dissection import goal_order
 from ._field import goal_conductance
 
-__all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_share"]
+__all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_route",
+           "shallow_share"]
 
 #: A cell counts as shallow where the estimate puts ``u`` above
 #: ``10**-SHALLOW_DECADES`` (a multigrid level accepts the cells above
@@ -57,52 +58,102 @@ def _clearance(sinks, shape):  # pragma: no cover - compiled
 
 
 @njit(**JIT)
-def _decay_depth(queue, hops, rate, shape, periodic, deep):  # pragma: no cover - compiled
-    """The estimate at every cell from a breadth-first search (``queue``,
-    ``hops``; ``rate``: half the decay a step, at every cell), and the
-    number of cells above ``deep``: a cell's depth is the cheapest over its
-    neighbours one step nearer the seeds, final once its layer is reached."""
-    size = hops.size
+def _search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
+                  queue, hops):  # pragma: no cover - compiled
+    """The estimate at the cells a breadth-first search from ``seeds`` reaches
+    through ``unk`` (``rate``: half the decay a step, at every cell): a
+    cell's depth is the cheapest over its neighbours one step nearer the
+    seeds, taken as it leaves the queue (the layer before it is final by
+    then).  With ``given``, ``queue`` and ``hops`` are that search, made
+    before (:func:`~resistgrid.solvers.nested_dissection.goal_order`);
+    otherwise this is the search (the same order), made as it goes.
+
+    Returns as soon as ``enough`` cells lie at or above ``deep``, and stops
+    estimating (the search goes on) once ``too_many`` lie below.  Returns
+    the queue, the steps, the depths (inf where not estimated), the cells
+    above and below ``deep``, and whether the queue was run to its end.
+    The depth is written out here once: a compiled helper per cell would
+    pay numba's reference counting of its array arguments on every call
+    (three times the time of the search).
+    """
+    size = rate.size
     nd = shape.size
     strides = np.ones(nd, np.int64)
     for a in range(nd - 2, -1, -1):
         strides[a] = strides[a + 1] * shape[a + 1]
+    if given:
+        n = queue.size
+    else:
+        hops = np.full(size, -1, np.int64)
+        queue = np.empty(size, np.int64)
+        first = np.flatnonzero(unk & seeds)
+        n = first.size
+        queue[:n] = first
+        hops[first] = 0
     depth = np.full(size, np.inf)
+    head = 0
+    shallow = 0
     over = 0
-    for q in range(queue.size):
-        c = queue[q]
+    while head < n:
+        c = queue[head]
+        head += 1
         h = hops[c]
-        if h == 0:
-            d = rate[c]
-        else:
-            d = np.inf
-            r = c
-            for a in range(nd):
-                if a + 1 < nd:
-                    i = r // strides[a]
-                    r -= i * strides[a]
-                else:
-                    i = r
-                for side in range(2):
-                    if side == 0:
-                        if i > 0:
-                            e = c - strides[a]
+        if over < too_many:
+            if h == 0:
+                d = rate[c]
+            else:
+                d = np.inf
+                r = c
+                for a in range(nd):
+                    if a + 1 < nd:
+                        i = r // strides[a]
+                        r -= i * strides[a]
+                    else:
+                        i = r
+                    for side in range(2):
+                        if side == 0:
+                            if i > 0:
+                                e = c - strides[a]
+                            elif periodic[a]:
+                                e = c + (shape[a] - 1) * strides[a]
+                            else:
+                                continue
+                        elif i + 1 < shape[a]:
+                            e = c + strides[a]
                         elif periodic[a]:
-                            e = c + (shape[a] - 1) * strides[a]
+                            e = c - i * strides[a]
                         else:
                             continue
-                    elif i + 1 < shape[a]:
-                        e = c + strides[a]
-                    elif periodic[a]:
-                        e = c - i * strides[a]
-                    else:
+                        if hops[e] == h - 1:
+                            d = min(d, depth[e] + rate[e] + rate[c])
+            depth[c] = d
+            if d > deep:
+                over += 1
+            else:
+                shallow += 1
+                if shallow >= enough:
+                    return queue[:n], hops, depth, shallow, over, False
+        if given:
+            continue
+        r = c
+        for a in range(nd):
+            if a + 1 < nd:
+                i = r // strides[a]
+                r -= i * strides[a]
+            else:
+                i = r
+            for s in (-1, 1):
+                j = i + s
+                if j < 0 or j >= shape[a]:
+                    if not periodic[a]:
                         continue
-                    if hops[e] == h - 1:
-                        d = min(d, depth[e] + rate[e] + rate[c])
-        depth[c] = d
-        if d > deep:
-            over += 1
-    return depth, over
+                    j = j % shape[a]
+                e = c + (j - i) * strides[a]
+                if unk[e] and hops[e] < 0:
+                    hops[e] = h + 1
+                    queue[n] = e
+                    n += 1
+    return queue[:n], hops, depth, shallow, over, True
 
 
 def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:
@@ -115,18 +166,77 @@ def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarr
     return (net.unknown.ravel() & (leak > 1e-9 * gsum)).reshape(net.shape)
 
 
-def _run(net, seeds, goal_g, deep, search=None):
-    """The estimate, the cells reached, those above ``deep``, and the most
-    steps from a seed (``search``: :func:`goal_order`'s, if known)."""
+def _rate(net, goal_g) -> np.ndarray:
+    """Half the estimate's decay a step, at every cell: pi / (4 c), ``c - 1``
+    the city-block steps to the nearest leaking cell (0 without one)."""
     shape = np.asarray(net.shape, np.int64)
     clear = _clearance(leaking_cells(net, goal_g=goal_g).ravel(), shape)
     rate = (np.pi / 4.0) / clear
     rate[clear > clear.size] = 0.0        # no leaking cell at all: u = 1
-    queue, hops = goal_order(net.unknown, seeds, net.periodic) if search is None else search
-    depth, over = _decay_depth(queue, hops, rate, shape, np.asarray(net.periodic, bool),
-                               float(deep))
+    return rate
+
+
+#: The share by which :func:`shallow_route` must be certain before it stops.
+_MARGIN = 1e-9
+
+
+def shallow_route(net: Network, seeds: np.ndarray, *, share: float = SHALLOW_SHARE,
+                  decades: float = SHALLOW_DECADES, goal_g: np.ndarray | None = None):
+    """Whether :func:`shallow_share` is at least ``share``, and where it is
+    not, the most steps from a seed and the search (as
+    :func:`~resistgrid.solvers.nested_dissection.goal_order` gives it);
+    ``(True, -1, None)`` otherwise.  ``seeds`` as for :func:`decay_depth`.
+
+    The same numbers as :func:`shallow_share` followed by the search, in one
+    pass that stops as soon as the answer is certain: once the shallow cells
+    reach ``share`` of the unknowns (which the cells reached do not exceed),
+    or, for the estimate, once the deep ones pass the rest.  On
+    nav2_warehouse (shallow share 0.96) it returns after half the cells.
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.corridor(60))
+    >>> seeds = goal_conductance(net).reshape(net.shape) > 0
+    >>> shallow_route(net, seeds)[:2]                   # 23 of 59 within 1e-16
+    (False, 58)
+    >>> shallow_route(net, seeds, share=0.3)
+    (True, -1, None)
+    """
+    share = check_number("share", share, low=0.0, high=1.0, what="a number in (0, 1]")
+    if share == 0.0:
+        raise ParameterError("share must be a number in (0, 1]; got 0.0")
+    seeds = check_mask("seeds", seeds, net.shape)
+    deep = check_positive("decades", decades) * np.log(10.0)
+    nu = int(np.count_nonzero(net.unknown))
+    # certain with a margin (the cells reached are at most nu), so that the
+    # answer is shallow_share's own comparison, rounding included
+    enough = max(int(np.ceil((share + _MARGIN) * nu)), 1)
+    too_many = int(np.floor((1.0 - share + _MARGIN) * nu)) + 1
+    _, reached, over, far, search, complete = _run(net, seeds, goal_g, deep,
+                                                    enough=enough, too_many=too_many)
+    if not complete or reached == 0 or (over < too_many and 1.0 - over / reached >= share):
+        return True, -1, None
+    return False, far, search
+
+
+def _run(net, seeds, goal_g, deep, search=None, enough=None, too_many=None):
+    """The estimate, the cells reached, those above ``deep``, the most steps
+    from a seed, the search and whether it ran to its end (``search``:
+    :func:`~resistgrid.solvers.nested_dissection.goal_order`'s, if known;
+    ``enough``, ``too_many``: as for
+    :func:`_search_depth`, default never)."""
+    big = np.iinfo(np.int64).max
+    given = search is not None
+    queue, hops = search if given else (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    queue, hops, depth, _, over, complete = _search_depth(
+        np.ascontiguousarray(net.unknown).ravel(), np.ascontiguousarray(seeds).ravel(),
+        np.asarray(net.shape, np.int64), np.asarray(net.periodic, bool), _rate(net, goal_g),
+        float(deep), big if enough is None else enough, big if too_many is None else too_many,
+        given, queue, hops)
     far = int(hops[queue[-1]]) if queue.size else -1
-    return depth, int(queue.size), int(over), far
+    return depth, int(queue.size), int(over), far, (queue, hops), complete
 
 
 def decay_depth(net: Network, seeds: np.ndarray, *,
@@ -191,5 +301,5 @@ def shallow_share(net: Network, seeds: np.ndarray, *, decades: float = SHALLOW_D
     """
     decades = check_positive("decades", decades)
     seeds = check_mask("seeds", seeds, net.shape)
-    _, reached, over, far = _run(net, seeds, goal_g, decades * np.log(10.0), search)
+    _, reached, over, far, _, _ = _run(net, seeds, goal_g, decades * np.log(10.0), search)
     return (1.0 if reached == 0 else 1.0 - over / reached), int(far)

@@ -14,7 +14,7 @@ from ..network import BCS, WALLS, Network, build_network
 from ..solvers._direct import cached_factorization
 from ..solvers._ldl import LDLFactor
 from ..solvers.nested_dissection import goal_depth, goal_depth_nd, goal_order, solve_network_nd
-from ._decay import SHALLOW_SHARE, shallow_share
+from ._decay import shallow_route
 from ._extended import coefficients_in_range, extended_lu_solve
 from ._field import RobustField, goal_conductance
 from ._levels import DEFAULT_THRESHOLD, check_threshold, level_scheme
@@ -288,10 +288,9 @@ def solve_robust(
         if factorization == "auto":
             use_nd = net.cache.lu is None and flat
             if use_nd and scheme == "extended" and nu >= MG_SHALLOW_MIN:
-                # one search gives the depth in steps, the estimate and the corridor order
-                search = goal_order(net.unknown, seeds, net.periodic)
-                share, far = shallow_share(net, seeds, goal_g=goal_g, search=search)
-                if share >= SHALLOW_SHARE:
+                # one search gives the estimate, the depth in steps and the corridor order
+                shallow, far, search = shallow_route(net, seeds, goal_g=goal_g)
+                if shallow:
                     use_nd, use_mg = False, True
                 else:
                     use_nd = far <= ND_DEPTH_LIMIT
