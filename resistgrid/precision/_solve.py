@@ -273,7 +273,8 @@ def solve_robust(
     if nu:
         goal_g = goal_conductance(net)
         bu = goal_g[unk]
-        conn = goal_connected(net).ravel()[unk]
+        joined = goal_connected(net)
+        conn = joined.ravel()[unk]
         flat = net.ndim == 2 and not any(net.periodic)
         seeds = seed_cells(net, bu)
         search = None
@@ -304,7 +305,7 @@ def solve_robust(
         A = None if use_mg or use_nd else net.reduced_system()[0]
         if use_mg:
             mg_log_u, sizes, mg = multigrid_levels(
-                net, goal_connected(net) & net.unknown, workers=workers)
+                net, joined & net.unknown, workers=workers)
             used = "multigrid" + ("+superlu" if mg["superlu"] else "")
         elif use_nd:
             x = solve_network_nd(net, bu, workers=workers)
