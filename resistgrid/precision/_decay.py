@@ -11,6 +11,7 @@ from .._validation import check_mask, check_number, check_positive
 from ..exceptions import ParameterError
 from ..network import Network
 from ..solvers._jit import JIT
+from ..solvers.nested_dissection._depth import search_depth
 from ._field import goal_conductance
 
 __all__ = ["SHALLOW_DECADES", "SHALLOW_SHARE", "decay_depth", "leaking_cells", "shallow_route",
@@ -55,105 +56,6 @@ def _clearance(sinks, shape):  # pragma: no cover - compiled
                 for k in range(row, row + inner):
                     d[k] = min(d[k], d[k + inner] + 1)
     return d
-
-
-@njit(**JIT)
-def _search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
-                  queue, hops):  # pragma: no cover - compiled
-    """The estimate at the cells a breadth-first search from ``seeds`` reaches
-    through ``unk`` (``rate``: half the decay a step, at every cell): a
-    cell's depth is the cheapest over its neighbours one step nearer the
-    seeds, taken as it leaves the queue (the layer before it is final by
-    then).  With ``given``, ``queue`` and ``hops`` are that search, made
-    before (:func:`~resistgrid.solvers.nested_dissection.goal_order`);
-    otherwise this is the search (the same order), made as it goes.
-
-    Returns as soon as ``enough`` cells lie at or above ``deep``, and stops
-    estimating (the search goes on) once ``too_many`` lie below.  Returns
-    the queue, the steps, the depths (inf where not estimated), the cells
-    above and below ``deep``, and whether the queue was run to its end.
-    The depth is written out here once: a compiled helper per cell would
-    pay numba's reference counting of its array arguments on every call
-    (three times the time of the search).
-    """
-    size = rate.size
-    nd = shape.size
-    strides = np.ones(nd, np.int64)
-    for a in range(nd - 2, -1, -1):
-        strides[a] = strides[a + 1] * shape[a + 1]
-    if given:
-        n = queue.size
-    else:
-        hops = np.full(size, -1, np.int64)
-        queue = np.empty(size, np.int64)
-        first = np.flatnonzero(unk & seeds)
-        n = first.size
-        queue[:n] = first
-        hops[first] = 0
-    depth = np.full(size, np.inf)
-    head = 0
-    shallow = 0
-    over = 0
-    while head < n:
-        c = queue[head]
-        head += 1
-        h = hops[c]
-        if over < too_many:
-            if h == 0:
-                d = rate[c]
-            else:
-                d = np.inf
-                r = c
-                for a in range(nd):
-                    if a + 1 < nd:
-                        i = r // strides[a]
-                        r -= i * strides[a]
-                    else:
-                        i = r
-                    for side in range(2):
-                        if side == 0:
-                            if i > 0:
-                                e = c - strides[a]
-                            elif periodic[a]:
-                                e = c + (shape[a] - 1) * strides[a]
-                            else:
-                                continue
-                        elif i + 1 < shape[a]:
-                            e = c + strides[a]
-                        elif periodic[a]:
-                            e = c - i * strides[a]
-                        else:
-                            continue
-                        if hops[e] == h - 1:
-                            d = min(d, depth[e] + rate[e] + rate[c])
-            depth[c] = d
-            if d > deep:
-                over += 1
-            else:
-                shallow += 1
-                if shallow >= enough:
-                    return queue[:n], hops, depth, shallow, over, False
-        if given:
-            continue
-        r = c
-        for a in range(nd):
-            if a + 1 < nd:
-                i = r // strides[a]
-                r -= i * strides[a]
-            else:
-                i = r
-            for s in (-1, 1):
-                j = i + s
-                if j < 0 or j >= shape[a]:
-                    if not periodic[a]:
-                        continue
-                    j = j % shape[a]
-                e = c + (j - i) * strides[a]
-                if unk[e] and hops[e] < 0:
-                    hops[e] = h + 1
-                    queue[n] = e
-                    n += 1
-    return queue[:n], hops, depth, shallow, over, True
 
 
 def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:
@@ -226,11 +128,12 @@ def _run(net, seeds, goal_g, deep, search=None, enough=None, too_many=None):
     from a seed, the search and whether it ran to its end (``search``:
     :func:`~resistgrid.solvers.nested_dissection.goal_order`'s, if known;
     ``enough``, ``too_many``: as for
-    :func:`_search_depth`, default never)."""
+    :func:`~resistgrid.solvers.nested_dissection._depth.search_depth`,
+    default never)."""
     big = np.iinfo(np.int64).max
     given = search is not None
     queue, hops = search if given else (np.zeros(0, np.int64), np.zeros(0, np.int64))
-    queue, hops, depth, _, over, complete = _search_depth(
+    queue, hops, depth, _, over, complete = search_depth(
         np.ascontiguousarray(net.unknown).ravel(), np.ascontiguousarray(seeds).ravel(),
         np.asarray(net.shape, np.int64), np.asarray(net.periodic, bool), _rate(net, goal_g),
         float(deep), big if enough is None else enough, big if too_many is None else too_many,

@@ -8,7 +8,7 @@ from numba import njit
 from ...exceptions import ParameterError
 from .._jit import JIT
 
-__all__ = ["goal_depth", "goal_depth_nd", "goal_order"]
+__all__ = ["goal_depth", "goal_depth_nd", "goal_order", "search_depth"]
 
 
 def goal_depth(unk: np.ndarray, seeds: np.ndarray) -> int:
@@ -79,29 +79,79 @@ def goal_depth_nd(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> int:
 
 
 @njit(**JIT)
-def _order_nd(unk, seeds, shape, periodic):  # pragma: no cover - compiled
+def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
+                 queue, hops):  # pragma: no cover - compiled
+    """The breadth-first search from ``seeds`` through the unknowns ``unk``
+    (flat, C order; periodic axes wrap), with an estimate accumulated along
+    its layers: a cell's value is the cheapest over its neighbours one step
+    nearer the seeds of theirs plus ``rate`` at both cells (``rate`` at a
+    seed), taken as it leaves the queue (the layer before it is final by
+    then).  With ``given``, ``queue`` and ``hops`` are that search, made
+    before; otherwise it is made as it goes (:func:`goal_order`'s order).
+
+    Returns as soon as ``enough`` cells are estimated at most ``deep``, and
+    stops estimating (the search goes on) once ``too_many`` lie beyond it;
+    ``too_many=0``: the search alone (``rate`` is not read).  Returns the
+    queue, the steps (-1 where not reached), the estimates (inf where none),
+    the cells within and beyond ``deep``, and whether the queue was run to
+    its end.  The estimate is written out here rather than in a helper: a
+    compiled call per cell would pay numba's reference counting of its
+    array arguments (three times the search's time).
+    """
     size = unk.size
     nd = shape.size
     strides = np.ones(nd, np.int64)
     for a in range(nd - 2, -1, -1):
         strides[a] = strides[a + 1] * shape[a + 1]
-    hops = np.full(size, -1, np.int64)
-    queue = np.empty(size, np.int64)
-    first = np.flatnonzero(unk & seeds)
-    n = first.size
-    queue[:n] = first
-    hops[first] = 0
+    if given:
+        n = queue.size
+    else:
+        hops = np.full(size, -1, np.int64)
+        queue = np.empty(size, np.int64)
+        first = np.flatnonzero(unk & seeds)
+        n = first.size
+        queue[:n] = first
+        hops[first] = 0
+    depth = np.full(size if too_many > 0 else 0, np.inf)
+    coord = np.empty(nd, np.int64)
     head = 0
+    shallow = 0
+    over = 0
     while head < n:
         c = queue[head]
         head += 1
+        h = hops[c]
         r = c  # the coordinates by nd - 1 divisions (a division costs tens of cycles)
-        for a in range(nd):
-            if a + 1 < nd:
-                i = r // strides[a]
-                r -= i * strides[a]
+        for a in range(nd - 1):
+            coord[a] = r // strides[a]
+            r -= coord[a] * strides[a]
+        coord[nd - 1] = r
+        if over < too_many:
+            d = rate[c] if h == 0 else np.inf
+            for a in range(nd):
+                if h == 0:
+                    break
+                i = coord[a]
+                for s in (-1, 1):
+                    j = i + s
+                    if j < 0 or j >= shape[a]:
+                        if not periodic[a]:
+                            continue
+                        j = j % shape[a]
+                    e = c + (j - i) * strides[a]
+                    if hops[e] == h - 1:
+                        d = min(d, depth[e] + rate[e] + rate[c])
+            depth[c] = d
+            if d > deep:
+                over += 1
             else:
-                i = r
+                shallow += 1
+                if shallow >= enough:
+                    return queue[:n], hops, depth, shallow, over, False
+        if given:
+            continue
+        for a in range(nd):
+            i = coord[a]
             for s in (-1, 1):
                 j = i + s
                 if j < 0 or j >= shape[a]:
@@ -110,10 +160,10 @@ def _order_nd(unk, seeds, shape, periodic):  # pragma: no cover - compiled
                     j = j % shape[a]
                 e = c + (j - i) * strides[a]
                 if unk[e] and hops[e] < 0:
-                    hops[e] = hops[c] + 1
+                    hops[e] = h + 1
                     queue[n] = e
                     n += 1
-    return queue[:n], hops
+    return queue[:n], hops, depth, shallow, over, True
 
 
 def goal_order(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> tuple[np.ndarray, np.ndarray]:
@@ -136,5 +186,8 @@ def goal_order(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> tuple[np.nd
     if per.shape != (unk.ndim,):
         raise ParameterError(f"periodic must give one flag per axis of unk ({unk.ndim}); "
                              f"got {periodic!r}")
-    return _order_nd(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
-                     np.asarray(unk.shape, np.int64), per)
+    none = np.zeros(0, np.int64)
+    queue, hops, *_ = search_depth(unk.ravel(), np.ascontiguousarray(seeds, dtype=bool).ravel(),
+                                   np.asarray(unk.shape, np.int64), per, np.zeros(0), 0.0, 1, 0,
+                                   False, none, none)
+    return queue, hops
