@@ -126,30 +126,8 @@ def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, give
             coord[a] = r // strides[a]
             r -= coord[a] * strides[a]
         coord[nd - 1] = r
-        if over < too_many:
-            d = rate[c] if h == 0 else np.inf
-            for a in range(nd):
-                if h == 0:
-                    break
-                i = coord[a]
-                for s in (-1, 1):
-                    j = i + s
-                    if j < 0 or j >= shape[a]:
-                        if not periodic[a]:
-                            continue
-                        j = j % shape[a]
-                    e = c + (j - i) * strides[a]
-                    if hops[e] == h - 1:
-                        d = min(d, depth[e] + rate[e] + rate[c])
-            depth[c] = d
-            if d > deep:
-                over += 1
-            else:
-                shallow += 1
-                if shallow >= enough:
-                    return queue[:n], hops, depth, shallow, over, False
-        if given:
-            continue
+        est = over < too_many
+        d = rate[c] if est and h == 0 else np.inf
         for a in range(nd):
             i = coord[a]
             for s in (-1, 1):
@@ -159,10 +137,20 @@ def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, give
                         continue
                     j = j % shape[a]
                 e = c + (j - i) * strides[a]
-                if unk[e] and hops[e] < 0:
+                if est and h > 0 and hops[e] == h - 1:
+                    d = min(d, depth[e] + rate[e] + rate[c])
+                if not given and unk[e] and hops[e] < 0:
                     hops[e] = h + 1
                     queue[n] = e
                     n += 1
+        if est:
+            depth[c] = d
+            if d > deep:
+                over += 1
+            else:
+                shallow += 1
+                if shallow >= enough:
+                    return queue[:n], hops, depth, shallow, over, False
     return queue[:n], hops, depth, shallow, over, True
 
 
