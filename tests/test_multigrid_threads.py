@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import resistgrid as rg
 from resistgrid._validation import check_workers
 from resistgrid.exceptions import GridError
+from resistgrid.precision._multigrid import u_network
 from resistgrid.solvers import _threads, solve_network
 from resistgrid.solvers import multigrid as M
 from resistgrid.solvers.multigrid import _grid_level
@@ -268,14 +269,12 @@ def test_sweeps_within_the_rows_spans_give_the_whole_rows_iterates(ndim, wrap, s
     of sweeping every cell of every row, on one thread and on several."""
     shape = (40, 36) if ndim == 2 else (18, 16, 14)
     grid = _grid(shape, seed, fraction=0.1, periodic=(False,) * (ndim - 1) + (wrap,))
-    net, _ = _fine(grid, "dirichlet")
+    net = rg.build_network(grid)
     far = np.linalg.norm(np.indices(shape) / np.array(shape).reshape((-1,) + (1,) * ndim),
                          axis=0) > radius
-    sub = rg.network.build_network(grid)
     R = net.unknown & far
     assume(R.any())
-    import resistgrid.precision._multigrid as PM
-    h = M.Hierarchy(PM.u_network(sub, ~R, np.zeros(shape)))
+    h = M.Hierarchy(u_network(net, ~R, np.zeros(shape)))
     F = h.fine
     assume(h.levels and F.colour == 0)
     spans = F.span

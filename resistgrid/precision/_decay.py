@@ -8,7 +8,6 @@ import numpy as np
 from numba import njit
 
 from .._validation import check_mask, check_number, check_positive
-from ..exceptions import ParameterError
 from ..network import Network
 from ..solvers._jit import JIT
 from ..solvers.nested_dissection._depth import search_depth
@@ -93,7 +92,7 @@ def shallow_route(net: Network, seeds: np.ndarray, *, share: float = SHALLOW_SHA
     pass that stops as soon as the answer is certain: once the shallow cells
     reach ``share`` of the unknowns (which the cells reached do not exceed),
     or, for the estimate, once the deep ones pass the rest.  On
-    nav2_warehouse (shallow share 0.96) it returns after half the cells.
+    nav2_depot (shallow share 0.96) it returns after about half the cells.
 
     Examples
     --------
@@ -106,9 +105,8 @@ def shallow_route(net: Network, seeds: np.ndarray, *, share: float = SHALLOW_SHA
     >>> shallow_route(net, seeds, share=0.3)
     (True, -1, None)
     """
-    share = check_number("share", share, low=0.0, high=1.0, what="a number in (0, 1]")
-    if share == 0.0:
-        raise ParameterError("share must be a number in (0, 1]; got 0.0")
+    share = check_number("share", share, low=np.finfo(np.float64).tiny, high=1.0,
+                         what="a number in (0, 1]")
     seeds = check_mask("seeds", seeds, net.shape)
     deep = check_positive("decades", decades) * np.log(10.0)
     nu = int(np.count_nonzero(net.unknown))

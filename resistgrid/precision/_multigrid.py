@@ -337,23 +337,20 @@ def rest_system(net: Network, log_u: np.ndarray, R: np.ndarray):
     for a in range(nd):
         n, per = shape[a], net.periodic[a]
         stride = int(np.prod(shape[a + 1:], dtype=np.int64))
-        pshape = list(shape)
-        pshape[a] = n if per else n - 1
+        ca = coords[a]
         for up in (True, False):
-            ca = coords[a]
-            has = np.ones(cells.size, bool) if per else (ca < n - 1 if up else ca > 0)
-            if up:
-                nb = np.where(ca < n - 1, cells + stride, cells - (n - 1) * stride)
-                pc = list(coords)
-            else:
-                nb = np.where(ca > 0, cells - stride, cells + (n - 1) * stride)
-                pc = list(coords)
-                pc[a] = (ca - 1) % n
-            idx = np.flatnonzero(has)
-            if idx.size == 0 or pshape[a] == 0:
+            # the cells with a pair on this side, the pair's own cell, the neighbour
+            idx = np.arange(cells.size) if per else np.flatnonzero(ca < n - 1 if up else ca > 0)
+            if idx.size == 0:
                 continue
-            g = net.g[a][tuple(c[idx] for c in pc)]
-            nbi = nb[idx]
+            i = ca[idx]
+            pc = list(c[idx] for c in coords)
+            if up:
+                nbi = cells[idx] + np.where(i < n - 1, stride, -(n - 1) * stride)
+            else:
+                nbi = cells[idx] + np.where(i > 0, -stride, (n - 1) * stride)
+                pc[a] = (i - 1) % n
+            g = net.g[a][tuple(pc)]
             diag[idx] += g
             own = inside[nbi] & (g > 0)
             rows.append(idx[own])
