@@ -52,16 +52,20 @@ def _posv(A, Bt, n, nrhs):
 
 @njit(inline="always", **JIT)
 def _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child_u, child_uptr):
-    """Zero the front ``F[:f, :f]``, add node ``k``'s Kirchhoff entries and
-    its children's Schur complements (both triangles)."""
+    """Zero the upper triangle of the front ``F[:f, :f]`` and add to it node
+    ``k``'s Kirchhoff entries and its children's Schur complements (each
+    symmetric, read from its own upper triangle).  The lower triangle is
+    left as it was: nothing reads it."""
     f = ptr[k + 1] - ptr[k]
     for a in range(f):
-        for b in range(f):
-            F[a, b] = 0.0
+        Fa = F[a]
+        for b in range(a, f):
+            Fa[b] = 0.0
     for e in range(eptr[k], eptr[k] + ecount[k]):
         r, c, v = er[e], ec[e], ev[e]
-        F[r, c] += v
-        if r != c:
+        if r <= c:
+            F[r, c] += v
+        else:
             F[c, r] += v
     m = mptr[k]
     for s in range(2):
@@ -73,8 +77,12 @@ def _assemble(F, k, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, maps, child
         for a in range(nbc):
             pa = maps[m + a]
             row = u0 + a * nbc
-            for b in range(nbc):
-                F[pa, maps[m + b]] += child_u[row + b]
+            for b in range(a, nbc):
+                pb = maps[m + b]
+                if pa <= pb:
+                    F[pa, pb] += child_u[row + b]
+                else:
+                    F[pb, pa] += child_u[row + b]
         m += nbc
 
 
@@ -89,32 +97,58 @@ def _axpy_tail(F, i, lik, row, f):
 def _eliminate_small(F, f, ni, R, U):
     """Symmetric elimination of the first ``ni`` unknowns of ``F[:f, :f]``
     (upper triangle): the pivot rows go to ``R`` (``ni x f``), the Schur
-    complement to ``U`` (full)."""
-    row = np.empty(f)
-    for k in range(ni):
-        for j in range(k):
-            R[k, j] = 0.0
-        for j in range(k, f):
-            v = F[k, j]
-            row[j] = v
-            R[k, j] = v
-        piv = row[k]
-        for i in range(k + 1, f):
-            lik = row[i] / piv
-            if lik != 0.0:
-                _axpy_tail(F, i, lik, row, f)
+    complement's upper triangle to ``U``.
+
+    Four pivots at a time: their own rows first, each final once the ones
+    before it are applied, then the rows below them, each entry updated by
+    the four in turn (the same operations in the same order as pivot by
+    pivot, with a quarter of the passes over the trailing rows)."""
+    k0 = 0
+    while k0 < ni:
+        kb = min(4, ni - k0)
+        for p in range(kb):
+            k = k0 + p
+            Rk = R[k]
+            Fk = F[k]
+            for j in range(k):
+                Rk[j] = 0.0
+            for j in range(k, f):
+                Rk[j] = Fk[j]
+            piv = Rk[k]
+            for i in range(k + 1, k0 + kb):
+                lik = Rk[i] / piv
+                if lik != 0.0:
+                    _axpy_tail(F, i, lik, Rk, f)
+        if kb == 4:
+            r0, r1, r2, r3 = R[k0], R[k0 + 1], R[k0 + 2], R[k0 + 3]
+            p0, p1, p2, p3 = r0[k0], r1[k0 + 1], r2[k0 + 2], r3[k0 + 3]
+            for i in range(k0 + 4, f):
+                l0, l1, l2, l3 = r0[i] / p0, r1[i] / p1, r2[i] / p2, r3[i] / p3
+                if l0 == 0.0 and l1 == 0.0 and l2 == 0.0 and l3 == 0.0:
+                    continue
+                Fi = F[i]
+                for j in range(i, f):
+                    Fi[j] = (((Fi[j] - l0 * r0[j]) - l1 * r1[j]) - l2 * r2[j]) - l3 * r3[j]
+        else:
+            for p in range(kb):
+                k = k0 + p
+                Rk = R[k]
+                piv = Rk[k]
+                for i in range(k0 + kb, f):
+                    lik = Rk[i] / piv
+                    if lik != 0.0:
+                        _axpy_tail(F, i, lik, Rk, f)
+        k0 += kb
     nb = f - ni
     for a in range(nb):
         for b in range(a, nb):
-            v = F[ni + a, ni + b]
-            U[a, b] = v
-            U[b, a] = v
+            U[a, b] = F[ni + a, ni + b]
 
 
 @njit(**JIT)
 def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
-    """``U = F_BB - F_IB^T Y`` (symmetric; ``ft`` is ``F_IB^T``): the blocks
-    on and above the diagonal by BLAS, those below mirrored."""
+    """The upper triangle of ``U = F_BB - F_IB^T Y`` (symmetric; ``ft`` is
+    ``F_IB^T``), the blocks on and above the diagonal by BLAS."""
     nb = U.shape[0]
     nblk = max(1, min(4, nb // 96))
     edges = np.empty(nblk + 1, np.int64)
@@ -132,11 +166,9 @@ def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
             P = pbuf[:m * n].reshape((m, n))
             np.dot(ft[a0:a1], Yb, P)
             for i in range(m):
-                for j in range(n):
-                    v = F[ni + a0 + i, ni + b0 + j] - P[i, j]
-                    U[a0 + i, b0 + j] = v
-                    if b > a:
-                        U[b0 + j, a0 + i] = v
+                # a block on the diagonal from its upper triangle, mirrored
+                for j in range(i if b == a else 0, n):
+                    U[a0 + i, b0 + j] = F[ni + a0 + i, ni + b0 + j] - P[i, j]
 
 
 @njit(**JIT)
@@ -176,15 +208,19 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
             continue
         # R = [inv(F_II) | inv(F_II) F_IB], U = F_BB - F_BI inv(F_II) F_IB
         if ni == 0:  # a separator of walls only
-            U[:, :] = F
+            for i in range(nb):
+                for j in range(i, nb):
+                    U[i, j] = F[i, j]
             if fused:
                 for j in range(nb):
                     delta[dptr[q] + j] = 0.0
             continue
         A = fii[:ni * ni].reshape((ni, ni))
         for i in range(ni):
-            for j in range(ni):
-                A[i, j] = F[i, j]
+            for j in range(i, ni):
+                v = F[i, j]
+                A[i, j] = v
+                A[j, i] = v
         ft = ft_b[:nb * ni].reshape((nb, ni))
         Y = y_b[:ni * nb].reshape((ni, nb))
         f0 = ptr[k]
@@ -202,8 +238,10 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
                 # not positive definite (a front without a path to a fixed
                 # node): LU, which reports a singular block as before
                 for i in range(ni):
-                    for j in range(ni):
-                        A[i, j] = F[i, j]
+                    for j in range(i, ni):
+                        v = F[i, j]
+                        A[i, j] = v
+                        A[j, i] = v
                 M = np.empty((ni, nb + 1))
                 for i in range(ni):
                     for j in range(nb):
