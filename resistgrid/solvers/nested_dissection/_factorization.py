@@ -182,7 +182,7 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     if not fused:
         return NDFactor(unk, fronts, r_store, r_ptr, levels, workers), None
     with thread_budget(workers) as nt:
-        x = back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt)
+        x = back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt, chol=True)
     return None, x[unk.ravel()]
 
 

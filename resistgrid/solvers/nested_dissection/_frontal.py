@@ -6,11 +6,15 @@ A front of at most ``BLAS_FRONT`` cells keeps its pivot rows (symmetric
 Gaussian elimination), a larger one the inverse of its interior block and
 ``Y = F_II^-1 F_IB``; the substitutions read either layout.  The fused
 factorisation runs the forward substitution of one right-hand side as it
-goes, and there solves a large front's ``[Y | z]`` by LAPACK's Cholesky
-solve (``dposv``, in place in the thread's workspace) instead of
-inverting.  These kernels share this one file because they share that layout and
-call each other: numba's cache notices a change of a kernel's own file only,
-and freezes the globals it reads (``BLAS_FRONT``) when it compiles.
+goes, and there factors a large front's interior by Cholesky instead of
+inverting it (``F_II = L L^T``, ``W = L^-1 F_IB``, the Schur complement
+``F_BB - W^T W`` by a symmetric rank-k update: LAPACK and BLAS in place in
+the thread's workspace), keeping ``L^T`` and ``W^T`` for the back
+substitution.  Only the upper triangles of the fronts and of the Schur
+complements are formed.  These kernels share this one file because they
+share those layouts and call each other: numba's cache notices a change of
+a kernel's own file only, and freezes the globals it reads
+(``BLAS_FRONT``) when it compiles.
 """
 
 from __future__ import annotations
@@ -28,26 +32,44 @@ __all__ = ["BLAS_FRONT", "backward_chunk", "backward_par", "factor_chunk", "fact
 #: Fronts larger than this use LAPACK and BLAS; smaller ones compiled loops.
 BLAS_FRONT = 64
 
-# LAPACK's dposv (Cholesky solve, in place on our own buffers) by a symbol
-# name, so the kernels that call it stay cacheable
-llvm.add_symbol("resistgrid_nd_dposv",
-                get_cython_function_address("scipy.linalg.cython_lapack", "dposv"))
-_dposv = types.ExternalFunction("resistgrid_nd_dposv", types.void(*([types.voidptr] * 8)))
+# LAPACK's Cholesky factor and BLAS's triangular solve and symmetric rank-k
+# update (for the fused solve's large fronts, in place on our own buffers)
+# by symbol names, so the kernels that call them stay cacheable
+for _name, _module in (("dpotrf", "cython_lapack"), ("dtrsm", "cython_blas"),
+                       ("dsyrk", "cython_blas")):
+    llvm.add_symbol("resistgrid_nd_" + _name,
+                    get_cython_function_address("scipy.linalg." + _module, _name))
+_dpotrf = types.ExternalFunction("resistgrid_nd_dpotrf", types.void(*([types.voidptr] * 5)))
+_dtrsm = types.ExternalFunction("resistgrid_nd_dtrsm", types.void(*([types.voidptr] * 11)))
+_dsyrk = types.ExternalFunction("resistgrid_nd_dsyrk", types.void(*([types.voidptr] * 10)))
 
 
 @njit(**JIT)
-def _posv(A, Bt, n, nrhs):
-    """Solve ``A X = B`` in place for a symmetric positive definite ``A``
-    (``n x n``, overwritten by its Cholesky factor) and ``nrhs`` right-hand
-    sides held as ``Bt = B^T`` in C order (LAPACK's column-major ``B``),
-    overwritten by ``X^T``; LAPACK's ``info`` (0: solved)."""
-    iv = np.empty(5, np.int32)
-    iv[0], iv[1], iv[2], iv[3], iv[4] = n, nrhs, max(n, 1), max(n, 1), 0
-    uplo = np.empty(1, np.uint8)
-    uplo[0] = 76  # "L": the lower triangle of the column-major A, its upper in C order
-    _dposv(uplo.ctypes, iv[0:1].ctypes, iv[1:2].ctypes, A.ctypes, iv[2:3].ctypes, Bt.ctypes,
-           iv[3:4].ctypes, iv[4:5].ctypes)
-    return iv[4]
+def _chol_front(A, Mt, U, ni, nb):
+    """A large front's interior eliminated by Cholesky, in place: ``A``
+    (``F_II``, its upper triangle in C order) becomes ``L^T``, ``Mt`` (``[F_IB |
+    b_I]`` transposed, column-major) becomes ``(L^-1 [F_IB | b_I])^T =
+    [W | y]^T``, and ``U`` (``F_BB``, its upper triangle) ``F_BB - W^T W``;
+    LAPACK's ``info`` of the factorisation (0: positive definite, and the
+    rest done)."""
+    iv = np.empty(6, np.int32)
+    iv[0], iv[1], iv[2], iv[3], iv[4], iv[5] = ni, nb + 1, nb, max(ni, 1), max(nb, 1), 0
+    dv = np.empty(2)
+    dv[0], dv[1] = 1.0, -1.0
+    ch = np.empty(3, np.uint8)
+    ch[0], ch[1], ch[2] = 76, 78, 84  # "L", "N", "T"
+    lo, no, tr = ch[0:1].ctypes, ch[1:2].ctypes, ch[2:3].ctypes
+    _dpotrf(lo, iv[0:1].ctypes, A.ctypes, iv[3:4].ctypes, iv[5:6].ctypes)
+    if iv[5] != 0:
+        return iv[5]
+    # L X = [F_IB | b_I] (column-major L: C order's upper triangle, transposed)
+    _dtrsm(lo, lo, no, no, iv[0:1].ctypes, iv[1:2].ctypes, dv[0:1].ctypes, A.ctypes,
+           iv[3:4].ctypes, Mt.ctypes, iv[3:4].ctypes)
+    if nb > 0:
+        # U := U - W^T W on the column-major lower triangle (C order's upper)
+        _dsyrk(lo, tr, iv[2:3].ctypes, iv[0:1].ctypes, dv[1:2].ctypes, Mt.ctypes,
+               iv[3:4].ctypes, dv[0:1].ctypes, U.ctypes, iv[4:5].ctypes)
+    return 0
 
 
 @njit(inline="always", **JIT)
@@ -225,39 +247,65 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
         Y = y_b[:ni * nb].reshape((ni, nb))
         f0 = ptr[k]
         if fused:
-            # [Y | z] = F_II^-1 [F_IB | b_I] by Cholesky, in place: the
-            # right-hand sides transposed (column-major), F_IB^T beside them
+            # L^-1 [F_IB | b_I] by Cholesky, in place: the right-hand sides
+            # transposed (column-major)
             Mt = fib_b[:(nb + 1) * ni].reshape((nb + 1, ni))
             for i in range(ni):
                 for j in range(nb):
-                    v = F[i, ni + j]
-                    Mt[j, i] = v
-                    ft[j, i] = v
+                    Mt[j, i] = F[i, ni + j]
                 Mt[nb, i] = b[cells[f0 + i]]
-            if _posv(A, Mt, ni, nb + 1) != 0:
-                # not positive definite (a front without a path to a fixed
-                # node): LU, which reports a singular block as before
-                for i in range(ni):
-                    for j in range(i, ni):
-                        v = F[i, j]
-                        A[i, j] = v
-                        A[j, i] = v
-                M = np.empty((ni, nb + 1))
-                for i in range(ni):
-                    for j in range(nb):
-                        M[i, j] = F[i, ni + j]
-                    M[i, nb] = b[cells[f0 + i]]
-                Mt[:, :] = np.linalg.solve(A, M).T
-            for i in range(ni):
-                z[cells[f0 + i]] = Mt[nb, i]
-                for j in range(nb):
-                    Y[i, j] = Mt[j, i]
+            for a in range(nb):
+                for c in range(a, nb):
+                    U[a, c] = F[ni + a, ni + c]
             d0 = dptr[q]
+            r0 = r_ptr[k]
+            if _chol_front(A, Mt, U, ni, nb) == 0:
+                # kept: L^T (ni x ni, C order) and W^T (nb x ni); z holds y
+                for i in range(ni):
+                    z[cells[f0 + i]] = Mt[nb, i]
+                    for j in range(i):
+                        r_store[r0 + i * ni + j] = 0.0
+                    for j in range(i, ni):
+                        r_store[r0 + i * ni + j] = A[i, j]
+                w0 = r0 + ni * ni
+                for j in range(nb):
+                    s_ = 0.0
+                    for i in range(ni):
+                        v = Mt[j, i]
+                        r_store[w0 + j * ni + i] = v
+                        s_ -= v * Mt[nb, i]
+                    delta[d0 + j] = s_
+                continue
+            # not positive definite (a front without a path to a fixed node):
+            # LU, which reports a singular block as before; kept as L^T = I
+            # and W = Y = F_II^-1 F_IB, z = F_II^-1 b_I
+            for i in range(ni):
+                for j in range(i, ni):
+                    v = F[i, j]
+                    A[i, j] = v
+                    A[j, i] = v
+            M = np.empty((ni, nb + 1))
+            for i in range(ni):
+                for j in range(nb):
+                    M[i, j] = F[i, ni + j]
+                    ft[j, i] = F[i, ni + j]
+                M[i, nb] = b[cells[f0 + i]]
+            X = np.linalg.solve(A, M)
+            for i in range(ni):
+                z[cells[f0 + i]] = X[i, nb]
+                for j in range(ni):
+                    r_store[r0 + i * ni + j] = 1.0 if i == j else 0.0
+                for j in range(nb):
+                    Y[i, j] = X[i, j]
+                    r_store[r0 + ni * ni + j * ni + i] = X[i, j]
             for j in range(nb):
                 s_ = 0.0
                 for i in range(ni):
-                    s_ -= Mt[j, i] * b[cells[f0 + i]]
+                    s_ -= X[i, j] * b[cells[f0 + i]]
                 delta[d0 + j] = s_
+            if nb > 0:
+                _schur_update(U, F, ft, Y, ni, pbuf, ybuf)
+            continue
         else:
             inv = np.linalg.inv(A)
             R[:, :ni] = inv
@@ -342,15 +390,38 @@ def scatter(nodes, ptr, cells, nint, delta, dptr, b):
 
 
 @njit(**JIT)
-def backward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, z, x):
-    """Back substitution at ``nodes[lo:hi]`` (their boundaries are known)."""
+def backward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, z, x, chol):
+    """Back substitution at ``nodes[lo:hi]`` (their boundaries are known).
+    ``chol``: the large fronts are kept as the fused solve keeps them
+    (``L^T`` and ``W^T``, ``z`` holding ``y = L^-1 b_I``), not as ``Y``."""
+    v = np.empty(BLAS_FRONT + 1)
     for q in range(lo, hi):
         k = nodes[q]
         f0 = ptr[k]
         f = ptr[k + 1] - f0
         ni = nint[k]
         r0 = r_ptr[k]
-        if f > BLAS_FRONT:
+        if f > BLAS_FRONT and chol:
+            # L^T x_I = y - W x_B
+            if v.size < ni:
+                v = np.empty(ni)
+            for i in range(ni):
+                v[i] = z[cells[f0 + i]]
+            w0 = r0 + ni * ni
+            for j in range(f - ni):
+                xj = x[cells[f0 + ni + j]]
+                row = w0 + j * ni
+                for i in range(ni):
+                    v[i] -= r_store[row + i] * xj
+            for i in range(ni - 1, -1, -1):
+                row = r0 + i * ni
+                s = v[i]
+                for j in range(i + 1, ni):
+                    s -= r_store[row + j] * v[j]
+                v[i] = s / r_store[row + i]
+            for i in range(ni):
+                x[cells[f0 + i]] = v[i]
+        elif f > BLAS_FRONT:
             for i in range(ni):
                 s = z[cells[f0 + i]]
                 row = r0 + i * f
@@ -367,6 +438,7 @@ def backward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, z, x):
 
 
 @njit(**PARALLEL)
-def backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x):
+def backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x, chol):
     for t in prange(chunks.size - 1):
-        backward_chunk(nodes, chunks[t], chunks[t + 1], ptr, cells, nint, r_store, r_ptr, z, x)
+        backward_chunk(nodes, chunks[t], chunks[t + 1], ptr, cells, nint, r_store, r_ptr, z, x,
+                       chol)

@@ -50,14 +50,15 @@ def forward_substitute(levels, ptr, cells, nint, r_store, r_ptr, b, nt):
     return z
 
 
-def back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt):
-    """Back substitution over the levels, root first: the solution over cells."""
+def back_substitute(levels, ptr, cells, nint, r_store, r_ptr, z, nt, *, chol=False):
+    """Back substitution over the levels, root first: the solution over cells
+    (``chol``: after the fused solve, whose large fronts keep Cholesky factors)."""
     fsize = np.diff(ptr)
     x = np.zeros_like(z)
     for nodes in reversed(levels):
         chunks = level_chunks(nodes, fsize, nt)
         if chunks.size > 2:
-            backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x)
+            backward_par(nodes, chunks, ptr, cells, nint, r_store, r_ptr, z, x, chol)
         else:
-            backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x)
+            backward_chunk(nodes, 0, nodes.size, ptr, cells, nint, r_store, r_ptr, z, x, chol)
     return x
