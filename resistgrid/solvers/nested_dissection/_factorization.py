@@ -139,10 +139,11 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
     check_memory("a nested-dissection factorisation",
                  8.0 * (r_ptr[-1] + 2 * u_most + 7 * float((fsize ** 2).max()) * max(workers, 1))
                  + 40.0 * cells.size)
-    eptr, ecount, er, ec, ev, mptr, maps = front_links(
-        unk, np.ascontiguousarray(diag, dtype=np.float64),
-        np.ascontiguousarray(gx, dtype=np.float64), np.ascontiguousarray(gy, dtype=np.float64),
-        ptr, cells, nint, kids)
+    with thread_budget(workers) as nt:
+        eptr, ecount, er, ec, ev, mptr, maps = front_links(
+            unk, np.ascontiguousarray(diag, dtype=np.float64),
+            np.ascontiguousarray(gx, dtype=np.float64),
+            np.ascontiguousarray(gy, dtype=np.float64), ptr, cells, nint, kids, nt)
     r_store = np.empty(r_ptr[-1])
     fused = rhs is not None
     b = np.zeros(unk.size)

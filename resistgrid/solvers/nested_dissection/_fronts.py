@@ -5,9 +5,9 @@ boundaries sit in it."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .._jit import JIT
+from .._jit import JIT, PARALLEL
 
 __all__ = ["front_cells", "front_links"]
 
@@ -70,31 +70,63 @@ def front_cells(unk, y0, x0, hy, hx, axis, cut):
     return ptr, cells, nint
 
 
-@njit(**JIT)
-def front_links(unk, diag, gx, gy, ptr, cells, nint, kids):
+def front_links(unk, diag, gx, gy, ptr, cells, nint, kids, workers=1):
     """Per node: its Kirchhoff entries (front positions and values) and the
-    positions of each child's boundary cells in its front."""
-    h, w = unk.shape
+    positions of each child's boundary cells in its front, on ``workers``
+    threads (each with a map of cells to front positions of its own; the
+    result does not depend on their number)."""
+    eptr, mptr = _link_offsets(ptr, nint, kids)
     n = nint.size
-    pos = np.full(h * w, -1, np.int64)
-    # entry counts: diagonal + up to 4 neighbours per interior cell
-    eptr = np.zeros(n + 1, np.int64)
-    for k in range(n):
-        eptr[k + 1] = eptr[k] + 5 * nint[k]
     er = np.empty(eptr[n], np.int64)
     ec = np.empty(eptr[n], np.int64)
     ev = np.empty(eptr[n])
     ecount = np.zeros(n, np.int64)
+    maps = np.empty(mptr[n], np.int64)
+    args = (unk, diag, gx, gy, ptr, cells, nint, kids, eptr, er, ec, ev, ecount, mptr, maps)
+    nt = max(1, min(int(workers), n))
+    if nt == 1:
+        _links_chunk(0, n, np.full(unk.size, -1, np.int64), *args)
+    else:
+        work = np.cumsum(np.diff(ptr).astype(np.float64))
+        cuts = np.searchsorted(work, work[-1] * np.arange(1, nt) / nt)
+        chunks = np.concatenate([[0], cuts, [n]]).astype(np.int64)
+        _links_par(chunks, np.full((nt, unk.size), -1, np.int64), *args)
+    return eptr, ecount, er, ec, ev, mptr, maps
+
+
+@njit(**JIT)
+def _link_offsets(ptr, nint, kids):
+    """Offsets of each node's entries (a diagonal and up to four neighbours
+    per interior cell) and of its children's boundary positions."""
+    n = nint.size
+    eptr = np.zeros(n + 1, np.int64)
     mptr = np.zeros(n + 1, np.int64)
     for k in range(n):
+        eptr[k + 1] = eptr[k] + 5 * nint[k]
         m = 0
         for s in range(2):
             c = kids[k, s]
             if c >= 0:
                 m += ptr[c + 1] - ptr[c] - nint[c]
         mptr[k + 1] = mptr[k] + m
-    maps = np.empty(mptr[n], np.int64)
-    for k in range(n):
+    return eptr, mptr
+
+
+@njit(**PARALLEL)
+def _links_par(chunks, pos, unk, diag, gx, gy, ptr, cells, nint, kids, eptr, er, ec, ev,
+               ecount, mptr, maps):
+    for t in prange(chunks.size - 1):
+        _links_chunk(chunks[t], chunks[t + 1], pos[t], unk, diag, gx, gy, ptr, cells, nint,
+                     kids, eptr, er, ec, ev, ecount, mptr, maps)
+
+
+@njit(**JIT)
+def _links_chunk(lo, hi, pos, unk, diag, gx, gy, ptr, cells, nint, kids, eptr, er, ec, ev,
+                 ecount, mptr, maps):
+    """:func:`front_links` for nodes ``lo`` to ``hi``; ``pos``: -1 over the
+    cells, and so again on return."""
+    h, w = unk.shape
+    for k in range(lo, hi):
         f0 = ptr[k]
         f = ptr[k + 1] - f0
         for t in range(f):
@@ -102,7 +134,8 @@ def front_links(unk, diag, gx, gy, ptr, cells, nint, kids):
         e = eptr[k]
         for t in range(nint[k]):
             cell = cells[f0 + t]
-            i, j = cell // w, cell % w
+            i = cell // w
+            j = cell - i * w
             er[e], ec[e], ev[e] = t, t, diag[i, j]
             e += 1
             for d in range(4):
@@ -134,5 +167,3 @@ def front_links(unk, diag, gx, gy, ptr, cells, nint, kids):
                 m += 1
         for t in range(f):
             pos[cells[f0 + t]] = -1
-    return eptr, ecount, er, ec, ev, mptr, maps
-
