@@ -393,48 +393,52 @@ def scatter(nodes, ptr, cells, nint, delta, dptr, b):
 def backward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, z, x, chol):
     """Back substitution at ``nodes[lo:hi]`` (their boundaries are known).
     ``chol``: the large fronts are kept as the fused solve keeps them
-    (``L^T`` and ``W^T``, ``z`` holding ``y = L^-1 b_I``), not as ``Y``."""
-    v = np.empty(BLAS_FRONT + 1)
+    (``L^T`` and ``W^T``, ``z`` holding ``y = L^-1 b_I``), not as ``Y``.
+    Each front's values are gathered first, so the products run over
+    contiguous rows."""
+    loc = np.empty(BLAS_FRONT + 1)
     for q in range(lo, hi):
         k = nodes[q]
         f0 = ptr[k]
         f = ptr[k + 1] - f0
         ni = nint[k]
         r0 = r_ptr[k]
+        if loc.size < f:
+            loc = np.empty(f)
+        for j in range(ni, f):
+            loc[j] = x[cells[f0 + j]]
         if f > BLAS_FRONT and chol:
             # L^T x_I = y - W x_B
-            if v.size < ni:
-                v = np.empty(ni)
             for i in range(ni):
-                v[i] = z[cells[f0 + i]]
+                loc[i] = z[cells[f0 + i]]
             w0 = r0 + ni * ni
             for j in range(f - ni):
-                xj = x[cells[f0 + ni + j]]
+                xj = loc[ni + j]
                 row = w0 + j * ni
                 for i in range(ni):
-                    v[i] -= r_store[row + i] * xj
+                    loc[i] -= r_store[row + i] * xj
             for i in range(ni - 1, -1, -1):
                 row = r0 + i * ni
-                s = v[i]
+                s = loc[i]
                 for j in range(i + 1, ni):
-                    s -= r_store[row + j] * v[j]
-                v[i] = s / r_store[row + i]
-            for i in range(ni):
-                x[cells[f0 + i]] = v[i]
+                    s -= r_store[row + j] * loc[j]
+                loc[i] = s / r_store[row + i]
         elif f > BLAS_FRONT:
             for i in range(ni):
                 s = z[cells[f0 + i]]
                 row = r0 + i * f
                 for j in range(ni, f):
-                    s -= r_store[row + j] * x[cells[f0 + j]]
-                x[cells[f0 + i]] = s
+                    s -= r_store[row + j] * loc[j]
+                loc[i] = s
         else:
             for p in range(ni - 1, -1, -1):
                 row = r0 + p * f
                 s = z[cells[f0 + p]]
                 for j in range(p + 1, f):
-                    s -= r_store[row + j] * x[cells[f0 + j]]
-                x[cells[f0 + p]] = s / r_store[row + p]
+                    s -= r_store[row + j] * loc[j]
+                loc[p] = s / r_store[row + p]
+        for i in range(ni):
+            x[cells[f0 + i]] = loc[i]
 
 
 @njit(**PARALLEL)
