@@ -130,7 +130,8 @@ def _run(unk, diag, gx, gy, *, leaf, workers, rhs):
                  direct_memory_estimate(int(unk.sum()), 2) / 3 + 96.0 * h * w)
     colsum, rowsum_t = column_counts(unk)
     y0, x0, hy, hx, axis, cut, kids, depth = dissection_tree(h, w, int(leaf), colsum, rowsum_t)
-    ptr, cells, nint = front_cells(unk, y0, x0, hy, hx, axis, cut)
+    with thread_budget(workers) as nt:
+        ptr, cells, nint = front_cells(unk, y0, x0, hy, hx, axis, cut, nt)
     fsize = np.diff(ptr)
     nb = fsize - nint
     r_ptr = np.zeros(nint.size + 1, np.int64)

@@ -52,22 +52,34 @@ def _front_of(unk, a, b, p, q, axis, cut, out, start, write):
     return ni, c
 
 
-@njit(**JIT)
-def front_cells(unk, y0, x0, hy, hx, axis, cut):
+def front_cells(unk, y0, x0, hy, hx, axis, cut, workers=1):
     """Front cells of every node (flat cell indices, interior first) and the
-    interior sizes."""
+    interior sizes (on ``workers`` threads, the same result)."""
     n = y0.size
-    ptr = np.zeros(n + 1, np.int64)
-    nint = np.zeros(n, np.int64)
+    count = np.empty(n, np.int64)
+    nint = np.empty(n, np.int64)
     dummy = np.empty(0, np.int64)
-    for k in range(n):
-        ni, c = _front_of(unk, y0[k], x0[k], hy[k], hx[k], axis[k], cut[k], dummy, 0, False)
-        nint[k] = ni
-        ptr[k + 1] = ptr[k] + c
+    ptr = np.zeros(n + 1, np.int64)
+    kern = _fronts_par if workers > 1 else _fronts_serial
+    kern(unk, y0, x0, hy, hx, axis, cut, dummy, ptr, count, nint, False)
+    np.cumsum(count, out=ptr[1:])
     cells = np.empty(ptr[n], np.int64)
-    for k in range(n):
-        _front_of(unk, y0[k], x0[k], hy[k], hx[k], axis[k], cut[k], cells, ptr[k], True)
+    kern(unk, y0, x0, hy, hx, axis, cut, cells, ptr, count, nint, True)
     return ptr, cells, nint
+
+
+@njit(**JIT)
+def _fronts_serial(unk, y0, x0, hy, hx, axis, cut, out, ptr, count, nint, write):
+    for k in range(y0.size):
+        nint[k], count[k] = _front_of(unk, y0[k], x0[k], hy[k], hx[k], axis[k], cut[k], out,
+                                      ptr[k], write)
+
+
+@njit(**PARALLEL)
+def _fronts_par(unk, y0, x0, hy, hx, axis, cut, out, ptr, count, nint, write):
+    for k in prange(y0.size):
+        nint[k], count[k] = _front_of(unk, y0[k], x0[k], hy[k], hx[k], axis[k], cut[k], out,
+                                      ptr[k], write)
 
 
 def front_links(unk, diag, gx, gy, ptr, cells, nint, kids, workers=1):
