@@ -746,3 +746,22 @@ def test_valid_cells_in_batches_with_a_progress_bar(monkeypatch, capsys):
     np.testing.assert_array_equal(valid_cells(f, cells, progress=True), whole)
     err = capsys.readouterr().err
     assert "valid cells" in err and f"/{len(cells)}" in err  # the bar, over every start
+
+
+@pytest.mark.parametrize("spacing", [1.0, (1.0, 0.5), (0.5, 0.5), (2.0, 1.0)])
+def test_streamline_world_length_sums_its_scaled_steps(spacing):
+    # the walk sums each substep's length in grid and in world units; with
+    # unit spacing both are the same sums (one root a step), bit for bit
+    lab = np.zeros((9, 14), dtype=np.int8)
+    lab[4, 7] = rg.OBSTACLE
+    lab[1, 1] = rg.GOAL
+    f = rg.solve(rg.Grid(lab, spacing=spacing), method="direct")
+    p = rg.streamline(f, (7.2, 12.3))
+    assert p.status == "reached"
+    steps = np.diff(p.points, axis=0)
+    h = np.broadcast_to(np.asarray(spacing, dtype=float), (2,))
+    assert p.length == pytest.approx(np.sqrt((steps ** 2).sum(axis=1)).sum(), rel=1e-12)
+    assert p.length_world == pytest.approx(
+        np.sqrt(((steps * h) ** 2).sum(axis=1)).sum(), rel=1e-12)
+    if np.all(h == 1.0):
+        assert p.length_world == p.length

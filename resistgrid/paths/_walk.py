@@ -12,6 +12,10 @@ from ._status import BLOCKED, FLAT, MAXSTEPS, REACHED, TRAPPED
 
 __all__ = ["reach_many", "reach_rows", "reach_rows_par", "run_walk", "trace", "walk"]
 
+#: 1 + a margin far above the exit times' rounding: an axis is passed over
+#: only where its exit time exceeds the best one's by more than that.
+_PRUNE = 1.0 + 1e-12
+
 
 @njit(cache=True, nogil=True)
 def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
@@ -36,8 +40,10 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
     ratio = np.empty(nd)
     small = np.empty(nd, dtype=np.bool_)
     inv_h2 = np.empty(nd)
+    unit = True  # unit spacing: the world length is the grid length, one root a step
     for a in range(nd):
         inv_h2[a] = 1.0 / (spacing[a] * spacing[a])
+        unit = unit and spacing[a] == 1.0
     flat = st[1]
     npts = st[2]
     ncells = st[3]
@@ -95,9 +101,13 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
                 dr = -1
             else:
                 continue
-            # t = ln(v_face / v0) / b = ln(1 + z) / b, z = b d / v0 > -1
+            # t = ln(v_face / v0) / b = ln(1 + z) / b, z = b d / v0 > -1; t lies
+            # beyond w where z < 0 and beyond w / (1 + z) where z > 0, so an
+            # axis that cannot beat the best one so far needs no logarithm
             w = d / v0
             z = b * w
+            if w > tmin * _PRUNE * (1.0 + z if z > 0.0 else 1.0):
+                continue
             if abs(z) < 1e-10:
                 t = w * (1.0 - 0.5 * z)
             else:
@@ -158,10 +168,12 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
             for a in range(nd):
                 dd = snew[a] - sprev[a]
                 seg += dd * dd
-                wseg += (dd * spacing[a]) ** 2
+                if not unit:
+                    wseg += (dd * spacing[a]) ** 2
                 sprev[a] = snew[a]
-            acc[0] += math.sqrt(seg)
-            acc[1] += math.sqrt(wseg)
+            root = math.sqrt(seg)
+            acc[0] += root
+            acc[1] += root if unit else math.sqrt(wseg)
             if cap_p > 1:
                 for a in range(nd):
                     pts[npts, a] = c[a] + snew[a]
