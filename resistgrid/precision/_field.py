@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..connectivity._pairs import axis_slice, pair_views
 from ..field import Field
 from ..grid import GOAL
 from ..network import Network
@@ -84,21 +83,42 @@ class RobustField(Field):
 
 
 def goal_conductance(net: Network) -> np.ndarray:
-    """Per cell: the conductance of its edges into goal cells."""
-    goal = net.labels == GOAL
-    out = np.zeros(net.shape)
+    """Per cell: the conductance of its edges into goal cells.
+
+    Read at the goal cells' neighbours only, each cell's edges added axis
+    by axis, the one from below and then the one from above, as a sum over
+    the whole grid adds them (the values are the same to the bit).
+
+    Examples
+    --------
+    >>> import resistgrid as rg
+    >>> from resistgrid.network import build_network
+    >>> net = build_network(rg.gallery.corridor(3))
+    >>> goal_conductance(net).reshape(net.shape)[1].tolist()   # the goal at (1, 1)
+    [1.0, 0.0, 1.0, 0.0, 0.0]
+    """
+    out = np.zeros(net.size)
+    goals = np.flatnonzero(net.labels == GOAL)
+    if goals.size == 0:
+        return out
+    coords = np.unravel_index(goals, net.shape)
     for a in range(net.ndim):
-        ga = net.g[a]
-        glo, ghi = pair_views(goal, a, net.periodic[a])
-        to_lo = np.where(ghi & (ga > 0), ga, 0.0)   # the pair's low cell, a goal above it
-        to_hi = np.where(glo & (ga > 0), ga, 0.0)
-        if net.periodic[a]:
-            out += to_lo
-            out += np.roll(to_hi, 1, axis=a)
-        else:
-            out[axis_slice(net.ndim, a, slice(0, -1))] += to_lo
-            out[axis_slice(net.ndim, a, slice(1, None))] += to_hi
-    return out.ravel()
+        n, ga, per = net.shape[a], net.g[a], net.periodic[a]
+        stride = int(np.prod(net.shape[a + 1:], dtype=np.int64))
+        k = coords[a]
+        for below in (True, False):
+            # below: the pair whose high cell is the goal (its low cell gains
+            # the edge); otherwise the pair whose low cell is the goal
+            j = k - 1 if below else k + 1
+            ok = np.ones(k.size, bool) if per else (j >= 0) & (j < n)
+            j = j % n
+            pair = list(coords)
+            pair[a] = j if below else k
+            g = ga[tuple(c[ok] for c in pair)]
+            cells = (goals + (j - k) * stride)[ok]
+            live = g > 0
+            out[cells[live]] += g[live]
+    return out
 
 
 def relative_residual(net: Network, log_u: np.ndarray) -> float:
