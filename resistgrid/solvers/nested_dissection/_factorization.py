@@ -88,14 +88,17 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
     A front's interior block :math:`F_{II}` is an M-matrix: its inverse is
     non-negative, :math:`Y = F_{II}^{-1} F_{IB} \\le 0` and the Schur
     complement :math:`F_{BB} - F_{BI} Y` has non-positive off-diagonals
-    again.  Small fronts are eliminated pivot by pivot (symmetric Gaussian
-    elimination, whose pivot rows are kept), large ones with LAPACK's
-    inverse (a Cholesky solve in :func:`nd_solve`) and BLAS products;
+    again.  Small fronts are eliminated by symmetric Gaussian elimination
+    (four pivots a pass; their pivot rows are kept), large ones with
+    LAPACK's inverse and BLAS products (in :func:`nd_solve`, by Cholesky
+    instead: :math:`F_{II} = L L^T`, :math:`W = L^{-1} F_{IB} \\le 0`, the
+    Schur complement :math:`F_{BB} - W^T W` by a symmetric rank-k update);
     neither needs pivoting, the blocks being symmetric positive definite
     and diagonally dominant.  The Cholesky factor of an M-matrix has
     non-positive off-diagonal entries too, so its triangular solves keep
     the signs; a block that rounding leaves not positive definite is solved
-    by LU.  Per level, the work is cut into one chunk per
+    by LU.  Only the upper triangles of the fronts and of the Schur
+    complements are formed.  Per level, the work is cut into one chunk per
     thread; the result does not depend on the number of threads.
 
     Examples
@@ -113,8 +116,9 @@ def nd_factor(unk, diag, gx, gy, *, leaf: int = 25, workers: int = 1) -> NDFacto
 def nd_solve(unk, diag, gx, gy, rhs, *, leaf: int = 25, workers: int = 1) -> np.ndarray:
     """``A^{-1} rhs`` for one right-hand side: :func:`nd_factor` with the
     forward substitution done during the factorisation, and the large
-    fronts' interiors solved for ``[Y | z]`` at once (Cholesky) instead of
-    inverted (less work; nothing is kept for another right-hand side).
+    fronts' interiors factored by Cholesky instead of inverted (less work;
+    the factor is kept for the back substitution only, not for another
+    right-hand side).
 
     Parameters as for :func:`nd_factor`; ``rhs`` over the unknowns.
     """
