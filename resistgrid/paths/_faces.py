@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from ..connectivity import goal_connected
 from ..connectivity._pairs import axis_slice, pair_views
@@ -33,10 +34,13 @@ class Faces:
     descent velocity on the high / low face of cell ``i``, in potential
     difference units (0 on open edges).  ``representation`` says whether
     they are plain differences of ``phi`` or relative differences of ``u``.
+
+    Both are views of ``values``, one row of ``2 ndim`` per cell (its low
+    faces, then its high ones): a walk reads a cell's faces from one or two
+    cache lines instead of ``2 ndim`` places far apart.
     """
 
-    vplus: np.ndarray
-    vminus: np.ndarray
+    values: np.ndarray
     shape: np.ndarray
     strides: np.ndarray
     periodic: np.ndarray
@@ -45,6 +49,36 @@ class Faces:
     blocked: np.ndarray
     connected: np.ndarray
     representation: str
+
+    @property
+    def vplus(self) -> np.ndarray:
+        """The high faces, shape ``(ndim, size)`` (a view of ``values``)."""
+        return self.values[:, self.shape.shape[0]:].T
+
+    @property
+    def vminus(self) -> np.ndarray:
+        """The low faces, shape ``(ndim, size)`` (a view of ``values``)."""
+        return self.values[:, :self.shape.shape[0]].T
+
+
+def _interleave(vminus, vplus):
+    """``values`` of :class:`Faces` from (ndim, size) arrays of the low and
+    the high faces (allocated by numpy, whose large arrays ask the kernel for
+    huge pages: a compiled allocation of the same size faulted four times as
+    long here)."""
+    nd, size = vminus.shape
+    out = np.empty((size, 2 * nd))
+    _interleave_into(np.ascontiguousarray(vminus), np.ascontiguousarray(vplus), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _interleave_into(vminus, vplus, out):  # pragma: no cover - compiled
+    nd, size = vminus.shape
+    for i in range(size):
+        for a in range(nd):
+            out[i, a] = vminus[a, i]
+            out[i, nd + a] = vplus[a, i]
 
 
 _FACE_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -203,8 +237,7 @@ def _build_faces(fld, representation: str) -> Faces:
     nd = len(shape)
     strides = np.array([int(np.prod(shape[a + 1 :])) for a in range(nd)], dtype=np.int64)
     return Faces(
-        vplus=np.ascontiguousarray(vplus.reshape(nd, -1)),
-        vminus=np.ascontiguousarray(vminus.reshape(nd, -1)),
+        values=_interleave(vminus.reshape(nd, -1), vplus.reshape(nd, -1)),
         shape=np.array(shape, dtype=np.int64),
         strides=strides,
         periodic=np.array(fld.grid.periodic, dtype=np.bool_),

@@ -88,8 +88,8 @@ def sample_gradient(
     used = choose_field(field, robust)
     fc = descent_faces(used)
     out = np.empty_like(pts2)
-    sample(np.ascontiguousarray(pts2), fc.vplus, fc.vminus, fc.shape, fc.strides,
-           fc.periodic, fc.spacing, out)
+    sample(np.ascontiguousarray(pts2), fc.values, fc.shape, fc.strides, fc.periodic,
+           fc.spacing, out)
     if fc.representation == "phi" and used.network.high < used.network.low:
         return out[0] if single else out  # faces descend towards the (higher) goal rail
     out = -out

@@ -10,8 +10,9 @@ __all__ = ["sample"]
 
 
 @njit(cache=True, nogil=True)
-def sample(points, vplus, vminus, shape, strides, periodic, spacing, out):
-    """Face-interpolated descent velocity (physical units) at continuous points."""
+def sample(points, faces, shape, strides, periodic, spacing, out):
+    """Face-interpolated descent velocity (physical units) at continuous points
+    (``faces``: :attr:`Faces.values`)."""
     nd = shape.shape[0]
     for p in range(points.shape[0]):
         flat = 0
@@ -22,6 +23,6 @@ def sample(points, vplus, vminus, shape, strides, periodic, spacing, out):
             flat += ci * strides[a]
         for a in range(nd):
             s = points[p, a] - math.floor(points[p, a] + 0.5)
-            lo = vminus[a, flat]
-            hi = vplus[a, flat]
+            lo = faces[flat, a]
+            hi = faces[flat, nd + a]
             out[p, a] = (lo + (hi - lo) * (s + 0.5)) / spacing[a]

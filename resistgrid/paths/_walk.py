@@ -18,8 +18,8 @@ _PRUNE = 1.0 + 1e-12
 
 
 @njit(cache=True, nogil=True)
-def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
-         max_cells, substeps, pts, cells):
+def walk(st, c, s, acc, faces, shape, strides, periodic, spacing, goal, blocked, max_cells,
+         substeps, pts, cells):
     """Exact cell-by-cell integration of the face-interpolated descent field.
 
     The walk state lives in the arguments so that the caller can resume it:
@@ -76,8 +76,8 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
             break
         scale = 0.0
         for a in range(nd):
-            vlo[a] = vminus[a, flat] * inv_h2[a]
-            vhi[a] = vplus[a, flat] * inv_h2[a]
+            vlo[a] = faces[flat, a] * inv_h2[a]
+            vhi[a] = faces[flat, nd + a] * inv_h2[a]
             scale = max(scale, abs(vlo[a]), abs(vhi[a]))
         if scale == 0.0:
             status = FLAT
@@ -212,8 +212,8 @@ def walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, 
 
 
 @njit(cache=True, nogil=True)
-def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, max_cells,
-          substeps, record):
+def trace(x0, faces, shape, strides, periodic, spacing, goal, blocked, max_cells, substeps,
+          record):
     """:func:`walk` from the point ``x0`` to its end, its buffers grown as
     needed: (status, points, flat cells, length, world length, the cells'
     coordinates); without ``record``, no points, the first and last cell
@@ -245,8 +245,8 @@ def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, m
         pts = np.empty((1, nd))
         cells = np.empty(1, dtype=np.int64)
     while True:
-        walk(st, c, s, acc, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
-             max_cells, substeps, pts, cells)
+        walk(st, c, s, acc, faces, shape, strides, periodic, spacing, goal, blocked, max_cells,
+             substeps, pts, cells)
         if st[0] != -1:
             break
         if st[2] + substeps + 2 > pts.shape[0]:
@@ -271,33 +271,33 @@ def trace(x0, vplus, vminus, shape, strides, periodic, spacing, goal, blocked, m
 
 
 @njit(cache=True, nogil=True)
-def reach_rows(x0s, lo, hi, out, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+def reach_rows(x0s, lo, hi, out, faces, shape, strides, periodic, spacing, goal, blocked,
                max_cells):
     """``out[i]``: the status of :func:`trace` (one substep, nothing
     recorded) from row ``i`` of ``x0s``, for ``lo <= i < hi``."""
     for i in range(lo, hi):
-        st = trace(x0s[i], vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
-                   max_cells, 1, False)
+        st = trace(x0s[i], faces, shape, strides, periodic, spacing, goal, blocked, max_cells,
+                   1, False)
         out[i] = st[0]
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def reach_rows_par(x0s, out, vplus, vminus, shape, strides, periodic, spacing, goal, blocked,
+def reach_rows_par(x0s, out, faces, shape, strides, periodic, spacing, goal, blocked,
                    max_cells, chunks):
     """:func:`reach_rows` over every row, in ``chunks`` contiguous runs, one
     per thread."""
     n = x0s.shape[0]
     for k in prange(chunks):
-        reach_rows(x0s, n * k // chunks, n * (k + 1) // chunks, out, vplus, vminus, shape,
-                   strides, periodic, spacing, goal, blocked, max_cells)
+        reach_rows(x0s, n * k // chunks, n * (k + 1) // chunks, out, faces, shape, strides,
+                   periodic, spacing, goal, blocked, max_cells)
 
 
 def reach_many(fc: Faces, x0s: np.ndarray, max_cells: int, workers: int) -> np.ndarray:
     """The walk's status from each row of ``x0s`` (float64, ``(M, ndim)``),
     on ``workers`` threads (the serial kernel on one: no parallel region)."""
     out = np.empty(x0s.shape[0], dtype=np.int64)
-    args = (fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
-            fc.blocked, max_cells)
+    args = (fc.values, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal, fc.blocked,
+            max_cells)
     chunks = min(workers, x0s.shape[0])
     if chunks > 1:
         reach_rows_par(x0s, out, *args, chunks)
@@ -313,6 +313,6 @@ def run_walk(fc: Faces, x0: np.ndarray, max_cells: int, substeps: int):
     coordinates).
     """
     status, pts, cells, length, wlength, coords = trace(
-        x0, fc.vplus, fc.vminus, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal,
-        fc.blocked, max_cells, substeps, True)
+        x0, fc.values, fc.shape, fc.strides, fc.periodic, fc.spacing, fc.goal, fc.blocked,
+        max_cells, substeps, True)
     return int(status), pts, cells, float(length), float(wlength), coords
