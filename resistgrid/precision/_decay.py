@@ -30,13 +30,19 @@ SHALLOW_DECADES = 16.0
 SHALLOW_SHARE = 0.5
 
 
-@njit(**JIT)
-def _clearance(sinks, shape):  # pragma: no cover - compiled
+def _clearance(sinks, shape):
     """1 + the city-block distance to the nearest ``sinks`` cell, in the
     cells' flat C order: one forward and one backward pass along each axis
-    (the metric is a sum over axes); periodic axes do not wrap."""
+    (the metric is a sum over axes); periodic axes do not wrap.  (The array
+    is numpy's, for its huge pages.)"""
+    d = np.empty(sinks.size, np.int32)
+    _clearance_into(sinks, shape, d)
+    return d
+
+
+@njit(**JIT)
+def _clearance_into(sinks, shape, d):  # pragma: no cover - compiled
     size = sinks.size
-    d = np.empty(size, np.int32)
     far = min(size + 1, 2**31 - 2)
     for c in range(size):
         d[c] = 1 if sinks[c] else far
@@ -54,7 +60,6 @@ def _clearance(sinks, shape):  # pragma: no cover - compiled
                 row = base + i * inner
                 for k in range(row, row + inner):
                     d[k] = min(d[k], d[k + inner] + 1)
-    return d
 
 
 def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:

@@ -78,9 +78,8 @@ def goal_depth_nd(unk: np.ndarray, seeds: np.ndarray, periodic=None) -> int:
     return int(hops[queue[-1]]) if queue.size else -1
 
 
-@njit(**JIT)
 def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
-                 queue, hops):  # pragma: no cover - compiled
+                 queue, hops):
     """The breadth-first search from ``seeds`` through the unknowns ``unk``
     (flat, C order; periodic axes wrap), with an estimate accumulated along
     its layers: a cell's value is the cheapest over its neighbours one step
@@ -97,8 +96,23 @@ def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, give
     its end.  The estimate is written out here rather than in a helper: a
     compiled call per cell would pay numba's reference counting of its
     array arguments (three times the search's time).
+
+    The cell-sized arrays are numpy's (which asks the kernel for huge pages
+    for them; a compiled allocation faults page by page, about three times
+    as long here); the search itself is compiled.
     """
     size = unk.size
+    if not given:
+        queue = np.empty(size, np.int64)
+        hops = np.full(size, -1, np.int64)
+    depth = np.full(size if too_many > 0 else 0, np.inf)
+    return _search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
+                         queue, hops, depth)
+
+
+@njit(**JIT)
+def _search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, given,
+                  queue, hops, depth):  # pragma: no cover - compiled
     nd = shape.size
     strides = np.ones(nd, np.int64)
     for a in range(nd - 2, -1, -1):
@@ -106,13 +120,10 @@ def search_depth(unk, seeds, shape, periodic, rate, deep, enough, too_many, give
     if given:
         n = queue.size
     else:
-        hops = np.full(size, -1, np.int64)
-        queue = np.empty(size, np.int64)
         first = np.flatnonzero(unk & seeds)
         n = first.size
         queue[:n] = first
         hops[first] = 0
-    depth = np.full(size if too_many > 0 else 0, np.inf)
     coord = np.empty(nd, np.int64)
     head = 0
     shallow = 0
