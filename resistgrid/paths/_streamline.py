@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from .._validation import check_choice, check_integer, check_workers
+from .._validation import check_integer, check_workers
 from ..exceptions import GridError
 from ..grid import SOURCE
 from ..solvers._threads import thread_budget
@@ -117,7 +117,6 @@ def streamline(
     >>> p.cells[0].tolist(), bool(8.5 < p.length < 10.5)
     ([20, 3], True)
     """
-    check_choice("robust", str(robust), ("auto", "True", "False"))
     substeps = check_integer("substeps", substeps, minimum=1)
     grid = field.grid
     x0, cell = start_point(start, grid)
