@@ -765,3 +765,25 @@ def test_streamline_world_length_sums_its_scaled_steps(spacing):
         np.sqrt(((steps * h) ** 2).sum(axis=1)).sum(), rel=1e-12)
     if np.all(h == 1.0):
         assert p.length_world == p.length
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 6), st.booleans(), st.integers(-8, 14),
+       st.integers(-8, 14), st.integers(0, 2**16))
+def test_a_start_of_ints_is_read_as_its_centre(h, w, per, i, j, seed):
+    # the tuple-of-ints shortcut gives the cell, the point and the errors of
+    # the general reading (the same start as an array of floats)
+    from resistgrid.exceptions import GridError
+    from resistgrid.paths._path import start_point
+
+    labels = np.where(np.random.default_rng(seed).random((h, w)) < 0.3, rg.OBSTACLE, rg.FREE)
+    grid = rg.Grid(labels.astype(np.int8), periodic=(per, False))
+
+    def read(start):
+        try:
+            x, cell = start_point(start, grid)
+        except GridError as e:
+            return "outside" if "outside" in str(e) else "obstacle"
+        return x.tolist(), cell
+
+    assert read((i, j)) == read(np.array([i, j], dtype=float))
