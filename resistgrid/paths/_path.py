@@ -104,29 +104,19 @@ def start_point(start, grid) -> tuple[np.ndarray, tuple[int, ...]]:
     outside the grid or inside an obstacle.  The point is a new array: a
     start given as an array is never changed by the wrap."""
     shape = grid.shape
+    x = None
     if type(start) is tuple and len(start) == len(shape) and all(type(v) is int for v in start):
-        # a cell as a tuple of ints, the common case: its centre, without
-        # the float round trip (the same cell and point as below)
-        cell = []
-        for v, n, per in zip(start, shape, grid.periodic):
-            if per:
-                v %= n
-            elif not 0 <= v < n:
-                raise GridError(f"start {start} lies outside the grid of shape {shape}")
-            cell.append(v)
-        cell_t = tuple(cell)
-        if grid.labels[cell_t] == OBSTACLE:
-            raise GridError(f"start {cell_t} lies inside an obstacle")
-        return np.array(cell_t, dtype=np.float64), cell_t
-    try:
-        x = np.array(start, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ParameterError(f"start must be a cell or point of {grid.ndim} coordinates; "
-                             f"got {start!r}") from None
-    vals = x.tolist()
-    if len(vals) != len(shape) or not all(math.isfinite(v) for v in vals):
-        raise ParameterError(f"start must have {grid.ndim} finite coordinates for a grid of "
-                             f"shape {shape}; got {start!r}")
+        vals = start  # a cell as a tuple of ints (the common case): its centre, below
+    else:
+        try:
+            x = np.array(start, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ParameterError(f"start must be a cell or point of {grid.ndim} coordinates; "
+                                 f"got {start!r}") from None
+        vals = x.tolist()
+        if len(vals) != len(shape) or not all(math.isfinite(v) for v in vals):
+            raise ParameterError(f"start must have {grid.ndim} finite coordinates for a grid "
+                                 f"of shape {shape}; got {start!r}")
     cell = []
     for a, (v, n, per) in enumerate(zip(vals, shape, grid.periodic)):
         c = math.floor(v + 0.5)
@@ -134,14 +124,15 @@ def start_point(start, grid) -> tuple[np.ndarray, tuple[int, ...]]:
             shift = c // n
             if shift:
                 c -= shift * n
-                x[a] -= shift * n
+                if x is not None:
+                    x[a] -= shift * n
         elif not 0 <= c < n:
             raise GridError(f"start {tuple(start)} lies outside the grid of shape {shape}")
         cell.append(c)
     cell_t = tuple(cell)
     if grid.labels[cell_t] == OBSTACLE:
         raise GridError(f"start {cell_t} lies inside an obstacle")
-    return x, cell_t
+    return (np.array(cell_t, dtype=np.float64) if x is None else x), cell_t
 
 
 def flat_index(cell, shape) -> int:
