@@ -224,9 +224,6 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
                   child_u, child_uptr)
         if f <= BLAS_FRONT:
             _eliminate_small(F, f, ni, R, U)
-            if fused:
-                forward_chunk(nodes, q, q + 1, ptr, cells, nint, r_store, r_ptr, b, z, delta,
-                              dptr, fmax)
             continue
         # R = [inv(F_II) | inv(F_II) F_IB], U = F_BB - F_BI inv(F_II) F_IB
         if ni == 0:  # a separator of walls only
@@ -322,6 +319,11 @@ def factor_chunk(nodes, lo, hi, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr,
             continue
         R[:, ni:] = Y
         _schur_update(U, F, ft, Y, ni, pbuf, ybuf)
+    if fused:
+        # the small fronts' forward substitution, in one pass over the chunk
+        # (the large ones ran theirs above)
+        forward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, b, z, delta, dptr, fmax,
+                      True)
 
 
 @njit(**PARALLEL)
@@ -335,14 +337,18 @@ def factor_par(nodes, chunks, ptr, nint, kids, eptr, ecount, er, ec, ev, mptr, m
 
 
 @njit(**JIT)
-def forward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, b, z, delta, dptr, fmax):
+def forward_chunk(nodes, lo, hi, ptr, cells, nint, r_store, r_ptr, b, z, delta, dptr, fmax,
+                  small_only=False):
     """Forward substitution at ``nodes[lo:hi]``: ``z`` at their interior
-    cells, and what each adds to its boundary cells in ``delta``."""
+    cells, and what each adds to its boundary cells in ``delta``
+    (``small_only``: at the fronts of at most ``BLAS_FRONT`` cells only)."""
     loc = np.empty(fmax)
     for q in range(lo, hi):
         k = nodes[q]
         f0 = ptr[k]
         f = ptr[k + 1] - f0
+        if small_only and f > BLAS_FRONT:
+            continue
         ni = nint[k]
         d0 = dptr[q]
         for a in range(f):
