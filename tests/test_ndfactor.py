@@ -79,6 +79,24 @@ def test_matches_superlu_entry_by_entry(h, w, seed, holes, decades, leaf):
     np.testing.assert_allclose(y, ref, rtol=max(1e-12, 1e-14 * dominance))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("decades", [1.0, 3.0])
+def test_large_fronts_match_superlu_entry_by_entry(seed, decades):
+    """Fronts past BLAS_FRONT (the fused solve's Cholesky and rank-k update,
+    the factor's inverses), over conductances spread through 2 or 6 decades:
+    every entry to the same small relative error as the small fronts'."""
+    from resistgrid.solvers.nested_dissection._frontal import BLAS_FRONT
+
+    unk, d, gx, gy, A, dominance = _random_problem(150, 170, seed, 0.1, decades)
+    b = np.random.default_rng(seed + 1).random(A.shape[0]) ** 4   # entries over decades
+    f = nd_factor(unk, d, gx, gy)
+    assert int(np.diff(f._fronts[0]).max()) > 3 * BLAS_FRONT
+    ref = spla.spsolve(A, b)
+    for x in (f.solve(b), nd_solve(unk, d, gx, gy, b, workers=2)):
+        assert (x > 0).all()
+        np.testing.assert_allclose(x, ref, rtol=max(1e-12, 1e-14 * dominance))
+
+
 @settings(deadline=None, max_examples=15)
 @given(seed=st.integers(0, 2**16), workers=st.integers(2, 5))
 def test_threads_give_the_same_numbers(seed, workers):
