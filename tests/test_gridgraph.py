@@ -91,8 +91,7 @@ def test_kernels_match_sparse_reference(args, cut):
     ncomp, comp = _reference_components(net)
     free = ~net.fixed.ravel()
     shape3, per, gs = grid3(net.shape, net.periodic, net.g)
-    k_comp = np.full(net.size, -7, np.int64)
-    k_ncomp = grid_components(net.fixed.reshape(shape3), *gs, *per, np.arange(net.size), k_comp)
+    k_ncomp, k_comp = grid_components(net.fixed.reshape(shape3), *gs, *per)
     assert k_ncomp == np.unique(comp[free]).size
     assert (k_comp[~free] == -1).all()
     assert _same_partition(k_comp[free], comp[free])

@@ -110,9 +110,7 @@ def components(
         ncomp, comp = graph_components(mask, conductances, per)
     else:
         shape3, per3, gs = _view(mask.shape, per, conductances)
-        comp = np.empty(mask.size, dtype=np.int64)
-        ncomp = grid_components(np.ascontiguousarray(~mask).reshape(shape3), *gs, *per3,
-                                np.arange(mask.size), comp)
+        ncomp, comp = grid_components(np.ascontiguousarray(~mask).reshape(shape3), *gs, *per3)
     return int(ncomp), comp.reshape(mask.shape)
 
 

@@ -66,16 +66,16 @@ def _union(parent, a, b):
 
 
 @njit(**_opts)
-def grid_components(fixed, g0, g1, g2, p0, p1, p2, parent, comp):
+def grid_components(fixed, g0, g1, g2, p0, p1, p2):
     """Components of the non-fixed cells joined by conducting pairs.
 
-    Returns ``ncomp``; ``comp`` (flat, C order) numbers the components 0,
-    1, ... in the order of their first cell, and is -1 at every fixed cell.
-    ``parent`` (``arange`` of the cells, overwritten) and ``comp`` come
-    from the caller: numpy's large arrays get huge pages, a compiled
-    allocation faults page by page (three times as long here).
+    Returns ``(ncomp, comp)``: ``comp`` (flat, C order) numbers the
+    components 0, 1, ... in the order of their first cell, and is -1 at
+    every fixed cell.
     """
     n0, n1, n2 = fixed.shape
+    n = n0 * n1 * n2
+    parent = np.arange(n)
     for i in range(n0):
         ip = i + 1 if i + 1 < n0 else (0 if p0 else -1)
         for j in range(n1):
@@ -91,6 +91,7 @@ def grid_components(fixed, g0, g1, g2, p0, p1, p2, parent, comp):
                     _union(parent, c, (i * n1 + jp) * n2 + k)
                 if ip >= 0 and g0[i, j, k] > 0.0 and not fixed[ip, j, k]:
                     _union(parent, c, (ip * n1 + j) * n2 + k)
+    comp = np.empty(n, dtype=np.int64)
     ncomp = 0
     c = 0
     for i in range(n0):
@@ -106,7 +107,7 @@ def grid_components(fixed, g0, g1, g2, p0, p1, p2, parent, comp):
                     else:
                         comp[c] = comp[r]
                 c += 1
-    return ncomp
+    return ncomp, comp
 
 
 @njit(inline="always", **_opts)

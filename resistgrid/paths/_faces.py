@@ -64,8 +64,8 @@ class Faces:
 def _interleave(vminus, vplus):
     """``values`` of :class:`Faces` from (ndim, size) arrays of the low and
     the high faces (allocated by numpy, whose large arrays ask the kernel for
-    huge pages: a compiled allocation of the same size faulted four times as
-    long here)."""
+    huge pages: allocated inside the compiled loop, the same interleave took
+    54 ms on rooms 96^3 instead of 9 ms)."""
     nd, size = vminus.shape
     out = np.empty((size, 2 * nd))
     _interleave_into(np.ascontiguousarray(vminus), np.ascontiguousarray(vplus), out)

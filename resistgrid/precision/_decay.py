@@ -30,19 +30,13 @@ SHALLOW_DECADES = 16.0
 SHALLOW_SHARE = 0.5
 
 
-def _clearance(sinks, shape):
+@njit(**JIT)
+def _clearance(sinks, shape):  # pragma: no cover - compiled
     """1 + the city-block distance to the nearest ``sinks`` cell, in the
     cells' flat C order: one forward and one backward pass along each axis
-    (the metric is a sum over axes); periodic axes do not wrap.  (The array
-    is numpy's, for its huge pages.)"""
-    d = np.empty(sinks.size, np.int32)
-    _clearance_into(sinks, shape, d)
-    return d
-
-
-@njit(**JIT)
-def _clearance_into(sinks, shape, d):  # pragma: no cover - compiled
+    (the metric is a sum over axes); periodic axes do not wrap."""
     size = sinks.size
+    d = np.empty(size, np.int32)
     far = min(size + 1, 2**31 - 2)
     for c in range(size):
         d[c] = 1 if sinks[c] else far
@@ -60,6 +54,7 @@ def _clearance_into(sinks, shape, d):  # pragma: no cover - compiled
                 row = base + i * inner
                 for k in range(row, row + inner):
                     d[k] = min(d[k], d[k + inner] + 1)
+    return d
 
 
 def leaking_cells(net: Network, *, goal_g: np.ndarray | None = None) -> np.ndarray:

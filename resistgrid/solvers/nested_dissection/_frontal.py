@@ -188,7 +188,7 @@ def _schur_update(U, F, ft, Y, ni, pbuf, ybuf):
             P = pbuf[:m * n].reshape((m, n))
             np.dot(ft[a0:a1], Yb, P)
             for i in range(m):
-                # a block on the diagonal from its upper triangle, mirrored
+                # a block on the diagonal: its upper triangle only
                 for j in range(i if b == a else 0, n):
                     U[a0 + i, b0 + j] = F[ni + a0 + i, ni + b0 + j] - P[i, j]
 

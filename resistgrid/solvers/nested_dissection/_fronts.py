@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._jit import JIT, PARALLEL
+from ._substitute import balanced_chunks
 
 __all__ = ["front_cells", "front_links"]
 
@@ -95,14 +96,11 @@ def front_links(unk, diag, gx, gy, ptr, cells, nint, kids, workers=1):
     ecount = np.zeros(n, np.int64)
     maps = np.empty(mptr[n], np.int64)
     args = (unk, diag, gx, gy, ptr, cells, nint, kids, eptr, er, ec, ev, ecount, mptr, maps)
-    nt = max(1, min(int(workers), n))
-    if nt == 1:
+    chunks = balanced_chunks(np.diff(ptr), int(workers))   # about equal front cells
+    if chunks.size == 2:
         _links_chunk(0, n, np.full(unk.size, -1, np.int64), *args)
     else:
-        work = np.cumsum(np.diff(ptr).astype(np.float64))
-        cuts = np.searchsorted(work, work[-1] * np.arange(1, nt) / nt)
-        chunks = np.concatenate([[0], cuts, [n]]).astype(np.int64)
-        _links_par(chunks, np.full((nt, unk.size), -1, np.int64), *args)
+        _links_par(chunks, np.full((chunks.size - 1, unk.size), -1, np.int64), *args)
     return eptr, ecount, er, ec, ev, mptr, maps
 
 

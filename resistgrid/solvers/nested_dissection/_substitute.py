@@ -8,18 +8,26 @@ import numpy as np
 
 from ._frontal import backward_chunk, backward_par, forward_chunk, forward_par, scatter
 
-__all__ = ["back_substitute", "boundary_offsets", "forward_substitute", "level_chunks"]
+__all__ = ["back_substitute", "balanced_chunks", "boundary_offsets", "forward_substitute",
+           "level_chunks"]
+
+
+def balanced_chunks(weights, workers):
+    """Bounds of at most ``workers`` runs of consecutive items with about
+    equal total ``weights``."""
+    n = len(weights)
+    ntask = max(1, min(n, workers))
+    if ntask == 1:
+        return np.array([0, n], dtype=np.int64)
+    work = np.cumsum(np.asarray(weights, dtype=np.float64))
+    cuts = np.searchsorted(work, work[-1] * np.arange(1, ntask) / ntask)
+    return np.concatenate([[0], cuts, [n]]).astype(np.int64)
 
 
 def level_chunks(nodes, fsize, workers):
     """Chunk bounds of a level's nodes: about equal work (front size cubed)
     per thread."""
-    ntask = max(1, min(nodes.size, workers))
-    if ntask == 1:
-        return np.array([0, nodes.size], dtype=np.int64)
-    work = np.cumsum(fsize[nodes].astype(np.float64) ** 3)
-    cuts = np.searchsorted(work, work[-1] * np.arange(1, ntask) / ntask)
-    return np.concatenate([[0], cuts, [nodes.size]]).astype(np.int64)
+    return balanced_chunks(fsize[nodes].astype(np.float64) ** 3, workers)
 
 
 def boundary_offsets(nodes, nb):
